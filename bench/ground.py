@@ -30,9 +30,10 @@ from pathlib import Path
 from typing import Any
 
 from hrli.compiler.ground import build_state_graph, explore_classical
+from hrli.compiler.ownership import owner_of
 from hrli.compiler.pddl import load_pddl, parse_domain, parse_problem
 from hrli.compiler.reference import reference_explore
-from hrli.compiler.task import load_task, owner_of
+from hrli.compiler.task import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "domains" / "gridworld"

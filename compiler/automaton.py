@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from hrli.compiler.model import LTL, LBinary, LConst, LProp, LUnary
+from hrli.compiler.ltl_text import to_spot
+from hrli.compiler.model import LTL
 from hrli.errors import HrliError, InternalError
 
 #: Most propositions a dense valuation table will hold (2**16 columns).
@@ -67,33 +68,6 @@ class ParityAutomaton:
     @property
     def n_states(self) -> int:
         return int(self.delta.shape[0])
-
-
-def to_spot(formula: LTL, fresh: dict[str, str]) -> str:
-    """Print an LTL AST in Spot syntax, leaves renamed through ``fresh``.
-
-    ``fresh`` maps a proposition's canonical name (see
-    :func:`hrli.compiler.task.propositions`) to its Spot name.
-    """
-    if isinstance(formula, LConst):
-        return "1" if formula.value else "0"
-    if isinstance(formula, LProp):
-        return fresh[proposition_name(formula)]
-    if isinstance(formula, LUnary):
-        return f"{formula.op}({to_spot(formula.arg, fresh)})"
-    if isinstance(formula, LBinary):
-        return f"({to_spot(formula.left, fresh)}) {formula.op} ({to_spot(formula.right, fresh)})"
-    raise InternalError(f"unknown LTL node {formula!r}")
-
-
-def proposition_name(leaf: LProp) -> str:
-    """Canonical name of an LTL leaf: ``adj`` or ``blue(c11)``."""
-    atom = leaf.formula
-    name = getattr(atom, "name", None)
-    if name is None:
-        raise InternalError(f"LTL leaf is not an atom: {atom!r}")
-    args: tuple[str, ...] = getattr(atom, "args", ())
-    return f"{name}({','.join(args)})" if args else str(name)
 
 
 # The child process: reads a Spot formula on stdin, prints the DPA as JSON.

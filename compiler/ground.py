@@ -29,10 +29,13 @@ import numpy as np
 from hrli.compiler import model as m
 from hrli.compiler.explore import Compiled, Progress, derived_of, explore
 from hrli.compiler.labels import LabelCompiler, LExpr, label_states
+from hrli.compiler.ownership import owner_of
 from hrli.compiler.reachability import GroundTask
 from hrli.compiler.reachability import ground as ground_task
 from hrli.compiler.state_graph import StateGraph
+from hrli.compiler.task_query import expand, propositions
 from hrli.errors import TaskError
+from hrli.solver.game import HUMAN, ROBOT
 
 __all__ = [
     "build_state_graph",
@@ -46,38 +49,22 @@ class FirstPlayerStuckWarning(UserWarning):
     """The first player has no applicable action in the initial state (DESIGN.md §3)."""
 
 
-def _owner_of(task: m.Task, schema: str, args: tuple[str, ...]) -> str | None:
-    """Owner of a ground action: the task module's rule matching (DESIGN.md §2)."""
-    from hrli.compiler import task as task_module
-
-    owner = task_module.owner_of(task, schema, args)
-    return None if owner is None else str(owner)
-
-
 def _propositions(task: m.Task) -> list[tuple[str, m.TFormula]]:
-    from hrli.compiler import task as task_module
-
-    out: list[tuple[str, m.TFormula]] = []
-    for name, atom in task_module.propositions(task):
-        formula: m.TFormula = atom
-        expand = getattr(task_module, "expand", None)
-        if expand is not None:
-            formula = expand(atom, task)
-        out.append((name, formula))
-    return out
+    """Each proposition of AP with its state formula, definitions expanded."""
+    return [(name, expand(atom, task)) for name, atom in propositions(task)]
 
 
 def _owners(gt: GroundTask, task: m.Task) -> list[int]:
     owners = []
     for a in gt.actions:
-        who = _owner_of(task, a.schema, a.args)
+        who = owner_of(task, a.schema, a.args)
         if who not in ("robot", "human"):
             raise TaskError(
                 f"the ground action {a.name} is owned by neither player",
                 task.pos if task.pos.line else None,
                 hint=f"give {a.schema} to a player in a 'players' line",
             )
-        owners.append(0 if who == "robot" else 1)
+        owners.append(ROBOT if who == "robot" else HUMAN)
     return owners
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Iterable, Mapping
 
+from hrli.compiler.model import ground_atom
 from hrli.compiler.normalize import NF, NAnd, NEq, NLit, NOr, free_variables
 
 TRUE = 0
@@ -50,7 +51,7 @@ class AtomTable:
     def name(self, atom: int) -> str:
         """PDDL syntax, e.g. ``(blue c11)``."""
         predicate, args = self.atoms[atom]
-        return "(" + " ".join((predicate, *args)) + ")"
+        return ground_atom(predicate, args)
 
 
 class FormulaTable:

@@ -17,6 +17,7 @@ objects.  This module imports nothing but the neutral error module.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from hrli.errors import SourcePos
@@ -504,6 +505,11 @@ class Task:
 
 # --------------------------------------------------------------------------
 # Queries shared by the checker, the grounder and the task checker
+
+
+def ground_atom(name: str, args: Iterable[str]) -> str:
+    """PDDL syntax of a ground atom or action: ``(blue c11)``, ``(handempty)``."""
+    return "(" + " ".join((name, *args)) + ")"
 
 
 def type_closure(domain: Domain) -> dict[str, frozenset[str]]:

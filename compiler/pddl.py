@@ -90,7 +90,6 @@ __all__ = [
     "KNOWN_REQUIREMENTS",
     "load_pddl",
     "parse_domain",
-    "parse_file",
     "parse_problem",
     "parse_pddl",
 ]
@@ -639,11 +638,6 @@ def _read(path: str) -> str:
         ) from None
     except OSError as exc:
         raise HrliError(f"cannot read PDDL file '{path}': {exc.strerror or exc}") from None
-
-
-def parse_file(path: str) -> list[Domain | Problem]:
-    """Read and parse one PDDL file (domain, problem or both); no semantic checks."""
-    return parse_pddl(_read(path), path)
 
 
 def load_pddl(

@@ -59,7 +59,7 @@ from hrli.compiler.model import (
     WhenEffect,
     type_closure,
 )
-from hrli.errors import InternalError, PDDLSemanticError, SourcePos, suggest
+from hrli.errors import InternalError, PDDLSemanticError, SourcePos, did_you_mean
 
 __all__ = ["PDDLWarning", "REQUIREMENT_IMPLIES", "check", "check_domain", "check_problem"]
 
@@ -122,11 +122,6 @@ class PDDLWarning(UserWarning):
     def __str__(self) -> str:
         text = f"{self.pos}: warning: {self.message}"
         return text + (f" (hint: {self.hint})" if self.hint else "")
-
-
-def _did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
-    near = suggest(name, candidates)
-    return f"did you mean '{near}'?" if near else None
 
 
 class _Checker:
@@ -240,7 +235,7 @@ class _Checker:
         for decl in self.domain.types:
             for parent in decl.parents:
                 if parent not in self.types:
-                    hint = _did_you_mean(parent, self.types) or f"add '{parent}' to (:types …)"
+                    hint = did_you_mean(parent, self.types) or f"add '{parent}' to (:types …)"
                     self.types[parent] = decl.pos
                     self.warn(
                         f"type '{parent}' (the supertype of '{decl.name}') is not declared",
@@ -263,7 +258,7 @@ class _Checker:
             raise self.error(
                 f"undeclared type '{name}'",
                 pos,
-                hint=_did_you_mean(name, self.types) or "declare it in (:types …)",
+                hint=did_you_mean(name, self.types) or "declare it in (:types …)",
             )
 
     def _typed(self, tn: TypedName, what: str) -> None:
@@ -408,7 +403,7 @@ class _Checker:
     def _term(self, term: Term, scope: Mapping[str, TypedName]) -> None:
         if isinstance(term, Variable):
             if term.name not in scope:
-                hint = _did_you_mean(term.name, scope) or (
+                hint = did_you_mean(term.name, scope) or (
                     "bind it in :parameters or a forall/exists"
                     if scope
                     else "no variable is bound here"
@@ -420,7 +415,7 @@ class _Checker:
             raise self.error(
                 f"undeclared {where} '{term.name}'",
                 term.pos,
-                hint=_did_you_mean(term.name, pool)
+                hint=did_you_mean(term.name, pool)
                 or "declare it in (:constants …) or (:objects …)",
             )
 
@@ -430,7 +425,7 @@ class _Checker:
             raise self.error(
                 f"undeclared predicate '{atom.predicate}'",
                 atom.pos,
-                hint=_did_you_mean(atom.predicate, self.predicates),
+                hint=did_you_mean(atom.predicate, self.predicates),
             )
         if len(params) != len(atom.args):
             raise self.error(
@@ -492,7 +487,7 @@ class _Checker:
     def _fterm(self, ft: FunctionTerm, scope: Mapping[str, TypedName]) -> None:
         params = self.functions.get(ft.name)
         if params is None:
-            hint = _did_you_mean(ft.name, self.functions) or "declare it in (:functions …)"
+            hint = did_you_mean(ft.name, self.functions) or "declare it in (:functions …)"
             raise self.error(f"undeclared function '{ft.name}'", ft.pos, hint=hint)
         if len(params) != len(ft.args):
             raise self.error(

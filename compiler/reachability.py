@@ -269,7 +269,7 @@ def ground(domain: m.Domain, problem: m.Problem) -> GroundTask:
                     eargs = tuple(inner.get(a, a) if a.startswith("?") else a for a in lit.args)
                     effects.append(GroundEffect(cond, atoms.intern(lit.predicate, eargs),
                                                 lit.negated))
-            name = "(" + " ".join((schema.name, *args)) + ")"
+            name = m.ground_atom(schema.name, args)
             action = GroundAction(name, schema.name, args, pre, tuple(effects))
             wait_for(pre, ("action", action))
 

@@ -171,7 +171,7 @@ class _World:
                     dels: set[Fact] = set()
                     self.effects(a.effect, true, b, adds, dels)
                     args = tuple(b[p.name] for p in a.params)
-                    name = "(" + " ".join((a.name, *args)) + ")"
+                    name = m.ground_atom(a.name, args)
                     out.append((name, a.name, args, frozenset((state - dels) | adds)))
         out.sort(key=lambda t: t[0])
         return out

@@ -35,8 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-ROBOT = 0
-HUMAN = 1
+from hrli.solver.game import ROBOT
 
 IntArray = npt.NDArray[np.int64]
 

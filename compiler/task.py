@@ -1,32 +1,29 @@
-"""The task language: parse, check and query ``task.ltl`` files.
+"""The task language's parser: ``task.ltl`` text → :class:`Task`.
 
-A task file (DESIGN.md §2-3, ``docs/task-language.md``) says which player
-owns which actions (``players``), who moves first (``first``), names state
-formulas (``define``) and gives each player's LTL objective (``robot:``,
-``human:``).  The LTL formulas are the paper's task φ over the propositions
-AP (Section II-A/B of the paper): every distinct atom that occurs as a leaf
-of an LTL formula becomes one proposition, whose value in a domain state is
-the (definition-expanded) state formula behind it.
-
-Stages, each a plain function:
+A task file (``docs/task-language.md``) says which player owns which actions
+(``players``), who moves first (``first``), names state formulas
+(``define``) and gives each player's LTL objective (``robot:``,
+``human:``): the paper's task φ over the propositions AP (Section II-A/B).
 
 * :func:`parse_task_syntax` — text → unchecked :class:`Task` (grammar
-  ``grammars/task.lark``, LALR, cached).
-* :func:`parse_task` / :func:`load_task` — parse and check against a
-  :class:`Domain` and :class:`Problem`; the result is the frozen model the
-  later stages consume.  Every user mistake is a :class:`TaskError` with
-  file, line and column.
-* :func:`propositions`, :func:`expand`, :func:`evaluate` — the task's
-  propositions, their state formulas, and a small reference evaluator.
-* :func:`owner_of`, :func:`owners`, :func:`ground_parameters` — ownership of
-  ground actions (the partition A = A_r ⊎ A_h of Section II-A).
+  ``grammars/task.lark``, LALR, cached), with the checks that need no domain.
+* :func:`parse_task` / :func:`load_task` — parse, then check against a
+  :class:`Domain` and :class:`Problem` (:mod:`hrli.compiler.task_check`);
+  the result is the frozen model the later stages consume.  Every user
+  mistake is a :class:`TaskError` with file, line and column.
+
+The task's other jobs live next to this module, one each:
+:mod:`~hrli.compiler.task_check` (checks against the domain),
+:mod:`~hrli.compiler.task_query` (propositions and definition expansion),
+:mod:`~hrli.compiler.task_eval` (the reference evaluator),
+:mod:`~hrli.compiler.ownership` (the partition A = A_r ⊎ A_h) and
+:mod:`~hrli.compiler.ltl_text` (the Spot printer).
 """
 
 from __future__ import annotations
 
-import itertools
 import re
-from collections.abc import Callable, Iterable, Mapping, Set
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, NoReturn
@@ -38,7 +35,6 @@ from lark.tree import Meta
 from hrli.compiler.model import (
     LTL,
     NOWHERE,
-    Action,
     Definition,
     Domain,
     LBinary,
@@ -47,7 +43,6 @@ from hrli.compiler.model import (
     LUnary,
     OwnershipRule,
     Players,
-    Predicate,
     Problem,
     Task,
     TAtom,
@@ -58,30 +53,20 @@ from hrli.compiler.model import (
     TFormula,
     TNot,
     TQuantifier,
-    TypedName,
-    objects_by_type,
 )
-from hrli.errors import HrliError, SourcePos, TaskError, suggest
+from hrli.compiler.ownership import PLAYERS
+from hrli.compiler.task_check import check
+from hrli.compiler.task_query import propositions
+from hrli.errors import HrliError, SourcePos, TaskError, line_at
 
 __all__ = [
     "TaskSyntaxError",
-    "parse_task_syntax",
-    "parse_task",
     "load_task",
-    "check_task",
+    "parse_task",
+    "parse_task_syntax",
+    # Re-exported for the driver, which reads a task and its propositions together.
     "propositions",
-    "proposition_name",
-    "expand",
-    "evaluate",
-    "owner_of",
-    "owners",
-    "ground_parameters",
-    "ground_atom",
-    "to_spot_text",
 ]
-
-PLAYERS = ("robot", "human")
-COMPARISONS = ("<", "<=", "=", "!=", ">=", ">")
 
 
 class TaskSyntaxError(TaskError):
@@ -161,7 +146,7 @@ class _Builder(Transformer[Token, list[_Statement]]):
         return SourcePos(self.file, int(line), int(column))
 
     def _fail(self, message: str, pos: SourcePos, hint: str | None = None) -> NoReturn:
-        raise TaskError(message, pos, source_line=_line_of(self.lines, pos), hint=hint)
+        raise TaskError(message, pos, source_line=line_at(self.lines, pos), hint=hint)
 
     # ---------------------------------------------------------- statements
 
@@ -330,9 +315,6 @@ class _Builder(Transformer[Token, list[_Statement]]):
         )
 
 
-def _line_of(lines: list[str], pos: SourcePos) -> str | None:
-    return lines[pos.line - 1] if 1 <= pos.line <= len(lines) else None
-
 
 # ---- syntax errors
 
@@ -419,7 +401,7 @@ def _syntax_error(exc: UnexpectedInput, text: str, file: str) -> TaskSyntaxError
         if hint is None and exc.allowed:
             hint = f"expected {_expected(exc.allowed)}"
     pos = SourcePos(file, line, column)
-    return TaskSyntaxError(message, pos, source_line=_line_of(lines, pos), hint=hint)
+    return TaskSyntaxError(message, pos, source_line=line_at(lines, pos), hint=hint)
 
 
 def _parse_statements(text: str, file: str) -> tuple[list[_Statement], _Builder]:
@@ -442,7 +424,7 @@ def _assemble(statements: list[_Statement], text: str, file: str) -> Task:
     lines = text.splitlines()
 
     def fail(message: str, pos: SourcePos, hint: str | None = None) -> NoReturn:
-        raise TaskError(message, pos, source_line=_line_of(lines, pos), hint=hint)
+        raise TaskError(message, pos, source_line=line_at(lines, pos), hint=hint)
 
     rules: dict[str, list[OwnershipRule]] = {p: [] for p in PLAYERS}
     seen_players: set[str] = set()
@@ -514,7 +496,7 @@ def parse_task(text: str, file: str, domain: Domain, problem: Problem) -> Task:
     """Parse ``text`` and check it against ``domain`` and ``problem``."""
     statements, builder = _parse_statements(text, file)
     task = _assemble(statements, text, file)
-    return _Checker(task, text, builder.where, domain, problem).run()
+    return check(task, text, builder.where, domain, problem)
 
 
 def load_task(path: str, domain: Domain, problem: Problem) -> Task:
@@ -528,739 +510,3 @@ def load_task(path: str, domain: Domain, problem: Problem) -> Task:
         raise TaskError(f"cannot read task file '{path}': {exc.strerror or exc}") from None
     return parse_task(text, path, domain, problem)
 
-
-def check_task(task: Task, domain: Domain, problem: Problem, text: str | None = None) -> Task:
-    """Check an unchecked task (from :func:`parse_task_syntax`) against a domain.
-
-    Without the task's text, argument-level positions fall back to the
-    position of the enclosing atom.
-    """
-    return _Checker(task, text or "", {}, domain, problem).run()
-
-
-# --------------------------------------------------------------------------
-# Checking
-
-
-def ground_parameters(action: Action) -> tuple[TypedName, ...]:
-    """The argument positions of a ground action of ``action``.
-
-    MA-PDDL's ``:agent ?a - t`` clause (Kovacs 2012) names the acting agent
-    outside ``:parameters``.  hrli's convention (docs/task-language.md): the
-    agent is the *first* argument of every ground action of such a schema,
-    followed by the ``:parameters`` in order — unless ``?a`` is also listed in
-    ``:parameters``, in which case it is not repeated.  Ownership patterns and
-    :func:`owner_of` count argument positions in this tuple.
-    """
-    if action.agent is None or any(p.name == action.agent.name for p in action.params):
-        return action.params
-    return (action.agent, *action.params)
-
-
-def _agent_index(action: Action) -> int | None:
-    if action.agent is None:
-        return None
-    for i, p in enumerate(ground_parameters(action)):
-        if p.name == action.agent.name:
-            return i
-    return None  # pragma: no cover - ground_parameters always holds the agent
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" + ("" if n == 1 else "s")
-
-
-def _did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
-    best = suggest(name, candidates)
-    return f"did you mean `{best}`?" if best else None
-
-
-class _Checker:
-    """Checks a task against a domain and problem (module docstring, §3 of the docs)."""
-
-    def __init__(
-        self,
-        task: Task,
-        text: str,
-        where: dict[tuple[int, Any], SourcePos],
-        domain: Domain,
-        problem: Problem,
-    ) -> None:
-        self.task = task
-        self.lines = text.splitlines()
-        self.where = where
-        self.domain = domain
-        self.problem = problem
-        self.objects = objects_by_type(domain, problem)
-        self.all_objects = frozenset(self.objects.get("object", ()))
-        self.predicates: dict[str, Predicate] = {}
-        for p in domain.predicates:
-            self.predicates.setdefault(p.name, p)
-        for d in domain.derived:
-            self.predicates.setdefault(d.predicate.name, d.predicate)
-        self.derived = frozenset(d.predicate.name for d in domain.derived)
-        self.definitions: dict[str, Definition] = {}
-        # definition name → [(callee, position of the call)]
-        self.calls: dict[str, list[tuple[str, SourcePos]]] = {}
-
-    # ---------------------------------------------------------- helpers
-
-    def fail(self, message: str, pos: SourcePos, hint: str | None = None) -> NoReturn:
-        line = _line_of(self.lines, pos) if pos.file == self.task.file else None
-        raise TaskError(message, pos, source_line=line, hint=hint)
-
-    def at(self, node: object, key: Any, default: SourcePos) -> SourcePos:
-        return self.where.get((id(node), key), default)
-
-    def objects_of(self, types: Iterable[str]) -> frozenset[str]:
-        out: set[str] = set()
-        for t in types:
-            out.update(self.objects.get(t, ()))
-        return frozenset(out)
-
-    # ---------------------------------------------------------- driver
-
-    def run(self) -> Task:
-        self.check_definitions()
-        self.check_recursion()
-        for formula in (self.task.robot, self.task.human):
-            if formula is not None:
-                self.check_ltl(formula)
-        players = self.check_players()
-        return Task(
-            players=players,
-            first=self.task.first,
-            definitions=self.task.definitions,
-            robot=self.task.robot,
-            human=self.task.human,
-            file=self.task.file,
-            pos=self.task.pos,
-        )
-
-    # ---------------------------------------------------------- definitions
-
-    def check_definitions(self) -> None:
-        for d in self.task.definitions:
-            if d.name in self.definitions:
-                first = self.definitions[d.name].pos
-                self.fail(
-                    f"`{d.name}` is defined twice",
-                    d.pos,
-                    hint=f"the first definition is at line {first.line}",
-                )
-            if d.name in self.predicates:
-                kind = "derived predicate" if d.name in self.derived else "predicate"
-                self.fail(
-                    f"definition `{d.name}` shadows the {kind} `{d.name}` of domain "
-                    f"`{self.domain.name}`",
-                    d.pos,
-                    hint="choose another name for the definition",
-                )
-            self.definitions[d.name] = d
-        for d in self.task.definitions:
-            scope: dict[str, str | None] = {}
-            for i, param in enumerate(d.params):
-                pos = self.at(d, i, d.pos)
-                if param in scope:
-                    self.fail(f"parameter `{param}` of `{d.name}` is listed twice", pos)
-                if param in self.all_objects:
-                    self.fail(
-                        f"parameter `{param}` of `{d.name}` has the name of an object",
-                        pos,
-                        hint="rename the parameter: inside the body it would hide the object",
-                    )
-                scope[param] = None  # definition parameters are untyped
-            self.calls[d.name] = []
-            self.check_formula(d.body, scope, d.name)
-
-    def check_formula(self, f: TFormula, scope: dict[str, str | None], owner: str | None) -> None:
-        if isinstance(f, TAtom):
-            self.check_atom(f, scope, owner)
-        elif isinstance(f, TConst):
-            return
-        elif isinstance(f, TNot):
-            self.check_formula(f.arg, scope, owner)
-        elif isinstance(f, TBinary):
-            self.check_formula(f.left, scope, owner)
-            self.check_formula(f.right, scope, owner)
-        elif isinstance(f, (TQuantifier, TCount)):
-            variables = f.variables if isinstance(f, TQuantifier) else (f.variable,)
-            type_pos = self.at(f, "type", f.pos)
-            if f.type not in self.objects:
-                self.fail(
-                    f"unknown type `{f.type}`",
-                    type_pos,
-                    hint=_did_you_mean(f.type, self.objects),
-                )
-            inner = dict(scope)
-            for i, v in enumerate(variables):
-                pos = self.at(f, i, f.pos)
-                if v in self.all_objects:
-                    self.fail(
-                        f"variable `{v}` has the name of an object",
-                        pos,
-                        hint="rename the variable: inside the body it would hide the object",
-                    )
-                if v in inner:
-                    self.fail(
-                        f"variable `{v}` is already bound here",
-                        pos,
-                        hint="choose a fresh name for the inner variable",
-                    )
-                inner[v] = f.type
-            self.check_formula(f.body, inner, owner)
-        elif isinstance(f, TEquals):
-            for side, name in (("left", f.left), ("right", f.right)):
-                if name not in scope and name not in self.all_objects:
-                    self.unknown_name(name, self.at(f, side, f.pos), scope)
-        else:  # pragma: no cover - the builder makes nothing else
-            raise TypeError(f"not a state formula: {f!r}")
-
-    def unknown_name(self, name: str, pos: SourcePos, scope: Mapping[str, object]) -> NoReturn:
-        what = "variable or object" if scope else "object"
-        self.fail(
-            f"unknown {what} `{name}`",
-            pos,
-            hint=_did_you_mean(name, list(scope) + sorted(self.all_objects)),
-        )
-
-    def check_atom(self, a: TAtom, scope: dict[str, str | None], owner: str | None) -> None:
-        if a.name in scope:
-            self.fail(
-                f"`{a.name}` is a variable, not a formula",
-                a.pos,
-                hint=f"use it as an argument, e.g. `pred({a.name})`",
-            )
-        params: tuple[TypedName, ...] | None = None
-        if a.name in self.definitions:
-            d = self.definitions[a.name]
-            arity = len(d.params)
-            if owner is not None:
-                self.calls[owner].append((a.name, a.pos))
-            kind = "definition"
-        elif a.name in self.predicates:
-            params = self.predicates[a.name].params
-            arity = len(params)
-            kind = "derived predicate" if a.name in self.derived else "predicate"
-        else:
-            self.fail(
-                f"unknown atom `{a.name}`: not a predicate, derived predicate or definition",
-                a.pos,
-                hint=self.unknown_atom_hint(a),
-            )
-        if len(a.args) != arity:
-            self.fail(
-                f"{kind} `{a.name}` takes {_plural(arity, 'argument')}, got {len(a.args)}",
-                a.pos,
-                hint=self.signature_hint(a.name, params),
-            )
-        for i, arg in enumerate(a.args):
-            pos = self.at(a, i, a.pos)
-            if arg in scope:
-                var_type = scope[arg]
-                if params is not None and var_type is not None:
-                    members = self.objects_of((var_type,))
-                    allowed = self.objects_of(params[i].types)
-                    if members and not members & allowed:
-                        self.fail(
-                            f"no object of type {var_type} is of type "
-                            f"{' or '.join(params[i].types)}, so `{a.name}` is never true "
-                            f"for `{arg}`",
-                            pos,
-                            hint=self.signature_hint(a.name, params),
-                        )
-                continue
-            if arg not in self.all_objects:
-                self.unknown_name(arg, pos, scope)
-            if params is not None and arg not in self.objects_of(params[i].types):
-                self.fail(
-                    f"object `{arg}` is not of type {' or '.join(params[i].types)} "
-                    f"(argument {i + 1} of `{a.name}`)",
-                    pos,
-                    hint=self.signature_hint(a.name, params),
-                )
-
-    def unknown_atom_hint(self, a: TAtom) -> str | None:
-        # `GFadj` is one name: Spot would read it as G F adj, we do not.
-        raw = self.raw_word(a.pos)
-        m = re.fullmatch(r"([FGX]+)(\S+)", raw or "")
-        if m and m.group(2).lower() in set(self.predicates) | set(self.definitions):
-            ops = " ".join(m.group(1))
-            return f"write `{ops} {m.group(2)}`: operators must be apart from names"
-        names = set(self.predicates) | set(self.definitions)
-        return _did_you_mean(a.name, names)
-
-    def raw_word(self, pos: SourcePos) -> str | None:
-        line = _line_of(self.lines, pos)
-        if line is None:
-            return None
-        m = re.match(r"[A-Za-z0-9_\-]+", line[pos.column - 1 :])
-        return m.group(0) if m else None
-
-    def signature_hint(self, name: str, params: tuple[TypedName, ...] | None) -> str:
-        if params is None:
-            d = self.definitions[name]
-            return f"`{name}({', '.join(d.params)})` is defined at line {d.pos.line}"
-        shown = " ".join(f"{p.name} - {' '.join(p.types)}" for p in params)
-        return f"the domain declares ({name}{' ' if shown else ''}{shown})"
-
-    def check_recursion(self) -> None:
-        """Reject definitions that refer to themselves, directly or through others.
-
-        Definitions are macros expanded at compile time (DESIGN.md §3), so a
-        cycle in the call graph has no finite expansion.  Depth-first search in
-        definition order; the first back edge found closes the reported cycle.
-        """
-        state: dict[str, int] = {}  # 1 on the stack, 2 done
-        path: list[str] = []
-
-        def visit(name: str) -> None:
-            state[name] = 1
-            path.append(name)
-            for callee, pos in self.calls.get(name, []):
-                if state.get(callee) == 1:
-                    cycle = path[path.index(callee) :] + [callee]
-                    self.fail(
-                        f"definition `{callee}` is recursive: {' -> '.join(cycle)}",
-                        pos,
-                        hint="definitions are expanded at compile time and cannot refer "
-                        "to themselves",
-                    )
-                if callee not in state:
-                    visit(callee)
-            path.pop()
-            state[name] = 2
-
-        for d in self.task.definitions:
-            if d.name not in state:
-                visit(d.name)
-
-    def check_ltl(self, f: LTL) -> None:
-        if isinstance(f, LProp):
-            if not isinstance(f.formula, TAtom):  # pragma: no cover - grammar makes atoms
-                raise TypeError("LTL leaves are atoms")
-            self.check_atom(f.formula, {}, None)
-        elif isinstance(f, LUnary):
-            self.check_ltl(f.arg)
-        elif isinstance(f, LBinary):
-            self.check_ltl(f.left)
-            self.check_ltl(f.right)
-
-    # ---------------------------------------------------------- players
-
-    def check_players(self) -> Players:
-        """Resolve ``players`` entries into ownership rules and check them.
-
-        An entry is an action schema (whole or with an argument pattern) or,
-        for MA-PDDL domains, an agent object: ``players robot: r1`` gives every
-        action whose ``:agent`` is bound to ``r1`` to the robot (the same as
-        the pattern with ``r1`` at the agent's position).  An agent object
-        called ``robot`` or ``human`` that no line mentions belongs to the
-        player of that name.  Schema-level conflicts are errors here; the
-        grounder checks each ground action with :func:`owner_of`.
-        """
-        actions = {a.name: a for a in self.domain.actions}
-        agent_types = [a.agent.types for a in self.domain.actions if a.agent is not None]
-        agent_objects = self.objects_of(t for types in agent_types for t in types)
-        schema_rules: dict[str, list[OwnershipRule]] = {p: [] for p in PLAYERS}
-        agents: dict[str, tuple[str, SourcePos]] = {}
-        for player in PLAYERS:
-            for rule in getattr(self.task.players, player):
-                if rule.schema in actions:
-                    self.check_pattern(rule, actions[rule.schema])
-                    schema_rules[player].append(rule)
-                elif rule.pattern is None and rule.schema in agent_objects:
-                    if rule.schema in agents and agents[rule.schema][0] != player:
-                        other = agents[rule.schema][1]
-                        self.fail(
-                            f"agent `{rule.schema}` is given to both players",
-                            rule.pos,
-                            hint=f"it is also listed at line {other.line}",
-                        )
-                    agents.setdefault(rule.schema, (player, rule.pos))
-                else:
-                    candidates = list(actions) + (sorted(agent_objects) if agent_types else [])
-                    what = "action schema or agent" if agent_types else "action schema"
-                    self.fail(
-                        f"unknown {what} `{rule.schema}`",
-                        rule.pos,
-                        hint=_did_you_mean(rule.schema, candidates)
-                        or f"domain `{self.domain.name}` has the actions "
-                        + ", ".join(sorted(actions)),
-                    )
-        for player in PLAYERS:
-            if player in agent_objects and player not in agents:
-                agents[player] = (player, NOWHERE)
-        # An agent designation is the pattern with the object at the agent's place.
-        for action in self.domain.actions:
-            index = _agent_index(action)
-            if index is None or action.agent is None:
-                continue
-            members = self.objects_of(action.agent.types)
-            for obj, (player, pos) in sorted(agents.items()):
-                if obj in members:
-                    pattern = ("_",) * index + (obj,)
-                    where = pos if pos is not NOWHERE else action.agent.pos
-                    schema_rules[player].append(OwnershipRule(action.name, pattern, True, where))
-        self.check_coverage(actions, schema_rules)
-        return Players(tuple(schema_rules["robot"]), tuple(schema_rules["human"]))
-
-    def check_pattern(self, rule: OwnershipRule, action: Action) -> None:
-        if rule.pattern is None:
-            return
-        params = ground_parameters(action)
-        n = len(rule.pattern)
-        if n > len(params) or (n < len(params) and not rule.rest):
-            self.fail(
-                f"the pattern for `{rule.schema}` has {_plural(n, 'argument')}; the schema "
-                f"takes {_plural(len(params), 'argument')}",
-                rule.pos,
-                hint=self.schema_signature(action)
-                if n > len(params)
-                else f"give all {len(params)}, or end the pattern with `...`",
-            )
-        for i, item in enumerate(rule.pattern):
-            if item == "_":
-                continue
-            pos = self.at(rule, i, rule.pos)
-            if item not in self.all_objects:
-                self.fail(
-                    f"unknown object `{item}` in the pattern for `{rule.schema}`",
-                    pos,
-                    hint=_did_you_mean(item, self.all_objects),
-                )
-            if item not in self.objects_of(params[i].types):
-                self.fail(
-                    f"object `{item}` is not of type {' or '.join(params[i].types)}, so argument "
-                    f"{i + 1} of `{rule.schema}` never matches it",
-                    pos,
-                    hint=self.schema_signature(action),
-                )
-
-    def schema_signature(self, action: Action) -> str:
-        shown = " ".join(f"{p.name} - {' '.join(p.types)}" for p in ground_parameters(action))
-        return f"`{action.name}` takes ({shown})"
-
-    def check_coverage(
-        self, actions: Mapping[str, Action], rules: Mapping[str, list[OwnershipRule]]
-    ) -> None:
-        """Schema-level "owned by neither" and "owned by both" (DESIGN.md §2).
-
-        Two rules of different players overlap iff at every argument position
-        their entries agree or one of them is ``_`` (positions past a ``...``
-        are ``_``), and every position has at least one object of its type:
-        then some type-correct ground action matches both.  Gaps left between
-        patterns are not decided here (they may never be applicable); the
-        grounder reports a reachable one through :func:`owner_of`.
-        """
-        first_line = next(
-            (r.pos for p in PLAYERS for r in getattr(self.task.players, p)), self.task.pos
-        )
-        for name, action in actions.items():
-            robot = [r for r in rules["robot"] if r.schema == name]
-            human = [r for r in rules["human"] if r.schema == name]
-            if not robot and not human:
-                self.fail(
-                    f"action schema `{name}` is owned by neither player",
-                    first_line,
-                    hint=f"list `{name}` on `players robot:` or `players human:`"
-                    + (f" (declared at {action.pos})" if action.pos != NOWHERE else ""),
-                )
-            params = ground_parameters(action)
-            if any(not self.objects_of(p.types) for p in params):
-                continue  # the schema has no ground actions at all
-            for r, h in itertools.product(robot, human):
-                if _overlap(r, h, len(params)):
-                    later, earlier = (h, r) if _order(h.pos) > _order(r.pos) else (r, h)
-                    example = tuple(
-                        e if e != "_" else min(self.objects_of(p.types))
-                        for e, p in zip(_common_instance(r, h, len(params)), params, strict=True)
-                    )
-                    self.fail(
-                        f"action schema `{name}` is owned by both players"
-                        + (f" (e.g. `{name}({', '.join(example)})`)" if example else ""),
-                        later.pos,
-                        hint=f"the other player's entry is at {earlier.pos}",
-                    )
-
-
-def _order(pos: SourcePos) -> tuple[int, int]:
-    return (pos.line, pos.column)
-
-
-def _entry(rule: OwnershipRule, i: int) -> str:
-    if rule.pattern is None or i >= len(rule.pattern):
-        return "_"
-    return rule.pattern[i]
-
-
-def _overlap(a: OwnershipRule, b: OwnershipRule, arity: int) -> bool:
-    return all(_entry(a, i) == "_" or _entry(b, i) in ("_", _entry(a, i)) for i in range(arity))
-
-
-def _common_instance(a: OwnershipRule, b: OwnershipRule, arity: int) -> tuple[str, ...]:
-    return tuple(_entry(a, i) if _entry(a, i) != "_" else _entry(b, i) for i in range(arity))
-
-
-# --------------------------------------------------------------------------
-# Queries on a checked task
-
-
-def proposition_name(atom: TAtom) -> str:
-    """Canonical proposition name: ``adj``, ``blue(c11)``, ``neighbour(c11,c12)``."""
-    return f"{atom.name}({','.join(atom.args)})" if atom.args else atom.name
-
-
-def propositions(task: Task) -> tuple[tuple[str, TAtom], ...]:
-    """The task's propositions AP: distinct LTL leaves, robot formula first.
-
-    Each entry is ``(canonical name, atom)`` in order of first occurrence
-    (left to right in the robot's formula, then the human's).  These are the
-    propositions of the labelling function L of Section II-A; the automaton
-    stage renames them to fresh Spot names.
-    """
-    seen: dict[str, TAtom] = {}
-
-    def walk(f: LTL) -> None:
-        if isinstance(f, LProp):
-            assert isinstance(f.formula, TAtom)
-            seen.setdefault(proposition_name(f.formula), f.formula)
-        elif isinstance(f, LUnary):
-            walk(f.arg)
-        elif isinstance(f, LBinary):
-            walk(f.left)
-            walk(f.right)
-
-    for formula in (task.robot, task.human):
-        if formula is not None:
-            walk(formula)
-    return tuple(seen.items())
-
-
-def _substitute(f: TFormula, mapping: Mapping[str, str], fresh: Callable[[str], str]) -> TFormula:
-    """Replace free names by ``mapping``, renaming binders that would capture."""
-    if not mapping:
-        return f
-    if isinstance(f, TAtom):
-        return TAtom(f.name, tuple(mapping.get(a, a) for a in f.args), f.pos)
-    if isinstance(f, TEquals):
-        return TEquals(mapping.get(f.left, f.left), mapping.get(f.right, f.right), f.negated, f.pos)
-    if isinstance(f, TNot):
-        return TNot(_substitute(f.arg, mapping, fresh), f.pos)
-    if isinstance(f, TBinary):
-        return TBinary(
-            f.op, _substitute(f.left, mapping, fresh), _substitute(f.right, mapping, fresh), f.pos
-        )
-    if isinstance(f, (TQuantifier, TCount)):
-        variables = f.variables if isinstance(f, TQuantifier) else (f.variable,)
-        inner = {k: v for k, v in mapping.items() if k not in variables}
-        image = set(inner.values())
-        renamed: list[str] = []
-        for v in variables:
-            if v in image:  # the substituted name would be captured by this binder
-                new = fresh(v)
-                inner[v] = new
-                renamed.append(new)
-            else:
-                renamed.append(v)
-        body = _substitute(f.body, inner, fresh)
-        if isinstance(f, TQuantifier):
-            return TQuantifier(f.kind, tuple(renamed), f.type, body, f.pos)
-        return TCount(renamed[0], f.type, body, f.op, f.bound, f.pos)
-    return f
-
-
-def expand(atom: TAtom | TFormula, task: Task) -> TFormula:
-    """The state formula behind a proposition, definitions expanded.
-
-    A use ``d(a1, …, an)`` of ``define d(x1, …, xn) := φ`` becomes φ with
-    each ``xi`` replaced by ``ai`` (capture-avoiding: a bound variable that
-    would capture an argument is renamed ``v'1``, a name no user can write),
-    recursively; predicates and derived predicates stay atoms.  Quantifiers
-    and counts are kept: the grounder evaluates them over the objects of
-    their type.  Positions point into the definitions.
-    """
-    counter = itertools.count(1)
-
-    def fresh(v: str) -> str:
-        return f"{v}'{next(counter)}"
-
-    def go(f: TFormula) -> TFormula:
-        if isinstance(f, TAtom):
-            d = task.definition(f.name)
-            if d is None:
-                return f
-            return go(_substitute(d.body, dict(zip(d.params, f.args, strict=True)), fresh))
-        if isinstance(f, TNot):
-            return TNot(go(f.arg), f.pos)
-        if isinstance(f, TBinary):
-            return TBinary(f.op, go(f.left), go(f.right), f.pos)
-        if isinstance(f, TQuantifier):
-            return TQuantifier(f.kind, f.variables, f.type, go(f.body), f.pos)
-        if isinstance(f, TCount):
-            return TCount(f.variable, f.type, go(f.body), f.op, f.bound, f.pos)
-        return f
-
-    return go(atom)
-
-
-def _compare(value: int, op: str, bound: int) -> bool:
-    if op == "<":
-        return value < bound
-    if op == "<=":
-        return value <= bound
-    if op in ("=", "=="):
-        return value == bound
-    if op == "!=":
-        return value != bound
-    if op == ">=":
-        return value >= bound
-    if op == ">":
-        return value > bound
-    raise ValueError(f"unknown comparison {op!r}")
-
-
-def ground_atom(name: str, args: Iterable[str]) -> str:
-    """PDDL syntax of a ground atom: ``(blue c11)``, ``(handempty)``."""
-    return "(" + " ".join((name, *args)) + ")"
-
-
-def evaluate(
-    formula: TFormula,
-    true_atoms: Set[str],
-    objects: Mapping[str, tuple[str, ...]],
-    task: Task,
-    env: Mapping[str, str] | None = None,
-) -> bool:
-    """Reference semantics of a state formula in one state (clear, not fast).
-
-    ``true_atoms`` are the ground atoms true in the state in PDDL syntax
-    (``"(blue c11)"``), derived predicates included (the caller computes
-    them); ``objects`` maps each type to its objects (as
-    :func:`hrli.compiler.model.objects_by_type` does).  Defined names are
-    evaluated by binding their parameters in an environment, not by
-    substitution, so this shares no code with :func:`expand` and can serve
-    as its oracle.
-    """
-    bound: Mapping[str, str] = env or {}
-
-    def value(name: str) -> str:
-        return bound.get(name, name)
-
-    if isinstance(formula, TConst):
-        return formula.value
-    if isinstance(formula, TAtom):
-        args = tuple(value(a) for a in formula.args)
-        d = task.definition(formula.name)
-        if d is not None:
-            return evaluate(
-                d.body, true_atoms, objects, task, dict(zip(d.params, args, strict=True))
-            )
-        return ground_atom(formula.name, args) in true_atoms
-    if isinstance(formula, TEquals):
-        return (value(formula.left) == value(formula.right)) != formula.negated
-    if isinstance(formula, TNot):
-        return not evaluate(formula.arg, true_atoms, objects, task, bound)
-    if isinstance(formula, TBinary):
-        left = evaluate(formula.left, true_atoms, objects, task, bound)
-        right = evaluate(formula.right, true_atoms, objects, task, bound)
-        if formula.op == "&":
-            return left and right
-        if formula.op == "|":
-            return left or right
-        if formula.op == "->":
-            return (not left) or right
-        if formula.op == "<->":
-            return left == right
-        if formula.op == "xor":
-            return left != right
-        raise ValueError(f"unknown connective {formula.op!r}")
-    if isinstance(formula, TQuantifier):
-        domain = objects.get(formula.type, ())
-        results = (
-            evaluate(
-                formula.body,
-                true_atoms,
-                objects,
-                task,
-                {**bound, **dict(zip(formula.variables, combo, strict=True))},
-            )
-            for combo in itertools.product(domain, repeat=len(formula.variables))
-        )
-        return all(results) if formula.kind == "forall" else any(results)
-    if isinstance(formula, TCount):
-        n = sum(
-            evaluate(formula.body, true_atoms, objects, task, {**bound, formula.variable: obj})
-            for obj in objects.get(formula.type, ())
-        )
-        return _compare(n, formula.op, formula.bound)
-    raise TypeError(f"not a state formula: {formula!r}")
-
-
-# ---- ownership
-
-
-def _matches(rule: OwnershipRule, action_name: str, args: tuple[str, ...]) -> bool:
-    if rule.schema != action_name:
-        return False
-    if rule.pattern is None:
-        return True
-    n = len(rule.pattern)
-    if len(args) < n or (len(args) > n and not rule.rest):
-        return False
-    return all(p == "_" or p == a for p, a in zip(rule.pattern, args[:n], strict=True))
-
-
-def owners(task: Task, action_name: str, args: tuple[str, ...]) -> tuple[str, ...]:
-    """Every player with a rule matching the ground action (robot first)."""
-    return tuple(
-        player
-        for player in PLAYERS
-        if any(_matches(r, action_name, args) for r in getattr(task.players, player))
-    )
-
-
-def owner_of(task: Task, action_name: str, args: tuple[str, ...]) -> str | None:
-    """The player owning ground action ``action_name(args)``, ``None`` if nobody.
-
-    ``args`` are the ground arguments in :func:`ground_parameters` order.
-    A ground action matched by rules of both players raises
-    :class:`TaskError` at the robot's rule (DESIGN.md §2: owned by both is an
-    error); owned by neither returns ``None`` for the caller to report.
-    """
-    found: dict[str, OwnershipRule] = {}
-    for player in PLAYERS:
-        for rule in getattr(task.players, player):
-            if _matches(rule, action_name, args):
-                found.setdefault(player, rule)
-                break
-    if len(found) == 2:
-        shown = ground_atom(action_name, args)
-        raise TaskError(
-            f"ground action {shown} is owned by both players",
-            found["robot"].pos,
-            hint=f"the human's entry at {found['human'].pos} also matches it",
-        )
-    return next(iter(found), None)
-
-
-# ---- printing
-
-
-def to_spot_text(formula: LTL, rename: Mapping[str, str] | None = None) -> str:
-    """Print an LTL formula in Spot's syntax, fully parenthesised.
-
-    Leaves are printed as ``rename[canonical name]`` when given, otherwise
-    as the canonical name in double quotes (Spot's quoted propositions).
-    """
-    if isinstance(formula, LConst):
-        return "true" if formula.value else "false"
-    if isinstance(formula, LProp):
-        assert isinstance(formula.formula, TAtom)
-        name = proposition_name(formula.formula)
-        return rename[name] if rename is not None else f'"{name}"'
-    if isinstance(formula, LUnary):
-        return f"{formula.op}({to_spot_text(formula.arg, rename)})"
-    left = to_spot_text(formula.left, rename)
-    right = to_spot_text(formula.right, rename)
-    return f"({left}) {formula.op} ({right})"

@@ -322,7 +322,8 @@ def _check(pddl: list[str], task_path: str | None) -> int:
         f"initial facts)"
     )
     if task_path is not None:
-        from hrli.compiler.task import load_task, propositions
+        from hrli.compiler.task import load_task
+        from hrli.compiler.task_query import propositions
 
         task = load_task(task_path, domain, problem)
         summary += (

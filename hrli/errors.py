@@ -16,7 +16,7 @@ import it.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 
@@ -46,6 +46,21 @@ def suggest(name: str, candidates: Iterable[str]) -> str | None:
     """Return the candidate closest to ``name`` if one is close enough."""
     matches = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
     return matches[0] if matches else None
+
+
+def did_you_mean(name: str, candidates: Iterable[str], *, quote: str = "'") -> str | None:
+    """The hint "did you mean 'x'?" for the closest candidate, ``None`` if none is close.
+
+    PDDL messages quote names with ``'``, task-file messages with a backtick;
+    ``quote`` keeps each family's style.
+    """
+    near = suggest(name, candidates)
+    return f"did you mean {quote}{near}{quote}?" if near else None
+
+
+def line_at(lines: Sequence[str], pos: SourcePos) -> str | None:
+    """The text of line ``pos.line`` (counting from 1) of ``lines``, if it exists."""
+    return lines[pos.line - 1] if 1 <= pos.line <= len(lines) else None
 
 
 class SourceError(HrliError):

@@ -39,6 +39,7 @@ from typing import TextIO
 import numpy as np
 
 from hrli.errors import HrliError, InternalError, LimitExceeded
+from hrli.solver.game import HUMAN, ROBOT
 from hrli.solver.verify_graph import Graph, ParityNode, Pred, parity_tree
 from hrli.solver.verify_load import VerifierInput, load_templates
 
@@ -54,7 +55,6 @@ __all__ = [
     "verify",
 ]
 
-ROBOT, HUMAN = 0, 1
 _OWNER = {ROBOT: "robot", HUMAN: "human"}
 
 CHECK_NAMES = (

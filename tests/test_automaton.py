@@ -14,12 +14,12 @@ spot = pytest.importorskip("spot")
 
 from hrli.compiler.automaton import (  # noqa: E402
     TranslationTimeout,
-    proposition_name,
     start_translation,
-    to_spot,
     translate,
 )
+from hrli.compiler.ltl_text import to_spot  # noqa: E402
 from hrli.compiler.model import LTL, LBinary, LConst, LProp, LUnary, TAtom  # noqa: E402
+from hrli.compiler.task_query import proposition_name  # noqa: E402
 
 
 def P(name: str, *args: str) -> LProp:
@@ -123,8 +123,10 @@ def test_priorities_are_compressed_and_transitions_cover_every_valuation() -> No
 
 
 def test_proposition_names_are_canonical() -> None:
-    assert proposition_name(P("blue", "c11", "c12")) == "blue(c11,c12)"
-    assert proposition_name(P("adj")) == "adj"
+    assert proposition_name(TAtom("blue", ("c11", "c12"))) == "blue(c11,c12)"
+    assert proposition_name(TAtom("adj", ())) == "adj"
+    # and the Spot printer quotes exactly that name when not renaming
+    assert to_spot(LUnary("G", P("blue", "c11", "c12"))) == 'G("blue(c11,c12)")'
 
 
 def test_timeout_is_reported_as_a_user_error() -> None:

@@ -23,7 +23,8 @@ from hrli.compiler.ground import build_state_graph, explore_classical, stats_jso
 from hrli.compiler.pddl import load_pddl, parse_domain, parse_problem
 from hrli.compiler.reference import reference_explore
 from hrli.compiler.state_graph import StateGraph
-from hrli.compiler.task import evaluate, load_task
+from hrli.compiler.task import load_task
+from hrli.compiler.task_eval import evaluate
 
 Grid = tuple[m.Domain, m.Problem, m.Task]
 ROOT = Path(__file__).resolve().parents[1]
@@ -134,7 +135,7 @@ def test_labels_of_named_states(graph: StateGraph) -> None:
 
 
 def test_labels_agree_with_task_evaluate(grid: Grid, graph: StateGraph) -> None:
-    from hrli.compiler.task import propositions
+    from hrli.compiler.task_query import propositions
 
     domain, problem, task = grid
     objects = m.objects_by_type(domain, problem)
@@ -182,7 +183,8 @@ def test_matches_reference_explorer(grid: Grid) -> None:
     supply condition in every state, too slow for 3×3 in a unit test).
     """
     domain, _problem, task = grid
-    from hrli.compiler.task import owner_of, propositions
+    from hrli.compiler.ownership import owner_of
+    from hrli.compiler.task_query import propositions
 
     problem = parse_problem(SMALL_GRID, "small.pddl")
     props = [(n, a) for n, a in propositions(task) if n != "diag"]  # diag names row 3

@@ -20,7 +20,9 @@ from paper_fig2 import FIG2, TARGETS
 from task_fixtures import CELLS, gridworld, neighbours
 
 from hrli.compiler.model import TAtom, objects_by_type
-from hrli.compiler.task import evaluate, expand, load_task, parse_task, propositions
+from hrli.compiler.task import load_task, parse_task
+from hrli.compiler.task_eval import evaluate
+from hrli.compiler.task_query import expand, propositions
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "domains" / "gridworld" / "task.ltl"

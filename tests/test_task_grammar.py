@@ -14,6 +14,7 @@ from lark.exceptions import GrammarError
 from lark.parsers.lalr_analysis import LALR_Analyzer
 from task_fixtures import letters
 
+from hrli.compiler.ltl_text import to_spot
 from hrli.compiler.model import (
     LBinary,
     LConst,
@@ -29,13 +30,8 @@ from hrli.compiler.model import (
     TNot,
     TQuantifier,
 )
-from hrli.compiler.task import (
-    _lark,
-    parse_task,
-    parse_task_syntax,
-    propositions,
-    to_spot_text,
-)
+from hrli.compiler.task import _lark, parse_task, parse_task_syntax
+from hrli.compiler.task_query import propositions
 
 HEADER = "players robot: go\nplayers human: stay\n"
 
@@ -118,7 +114,7 @@ SPOT_CASES = [
 
 @pytest.mark.parametrize("text", SPOT_CASES)
 def test_ltl_precedence_matches_spot(text: str) -> None:
-    ours = to_spot_text(
+    ours = to_spot(
         robot_formula(text), rename={n: n for n in "abcdef"} | {"goal": "goal", "first": "first"}
     )
     assert spot.formula(ours) == spot.formula(text), (text, ours)

@@ -8,13 +8,8 @@ import pytest
 from task_fixtures import gridworld, ma_pddl, shared_schema
 
 from hrli.compiler.model import TRUE, Action, AndEffect, OwnershipRule, TypedName
-from hrli.compiler.task import (
-    ground_parameters,
-    owner_of,
-    owners,
-    parse_task,
-    parse_task_syntax,
-)
+from hrli.compiler.ownership import ground_parameters, owner_of
+from hrli.compiler.task import parse_task, parse_task_syntax
 from hrli.errors import TaskError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +41,7 @@ def test_patterns() -> None:
     assert owner_of(task, "wait", ("human",)) == "human"
     # the arity must fit a pattern without `...`
     assert owner_of(task, "move", ("human", "k2")) is None
-    assert owners(task, "move", ("robot", "k1", "k1")) == ("robot",)
+    assert owner_of(task, "move", ("robot", "k1", "k1")) == "robot"
 
 
 def test_gap_between_patterns_is_left_to_the_grounder() -> None:
@@ -56,7 +51,7 @@ def test_gap_between_patterns_is_left_to_the_grounder() -> None:
     )
     task = parse_task(SHARED, "<t>", domain, problem)  # no schema-level error
     assert owner_of(task, "move", ("dog", "k1", "k2")) is None
-    assert owners(task, "wait", ("dog",)) == ()
+    assert owner_of(task, "wait", ("dog",)) is None
 
 
 def test_ground_conflict_raises_with_both_positions() -> None:
@@ -65,7 +60,6 @@ def test_ground_conflict_raises_with_both_positions() -> None:
         "players robot: move(robot, ...)\nplayers human: move(_, k1, ...)\nrobot: a\n", "<t>"
     )
     assert owner_of(task, "move", ("robot", "k2", "k1")) == "robot"
-    assert owners(task, "move", ("robot", "k1", "k2")) == ("robot", "human")
     with pytest.raises(TaskError) as info:
         owner_of(task, "move", ("robot", "k1", "k2"))
     err = info.value
