@@ -2,27 +2,79 @@
 
 Compiles a PDDL domain and an LTL task into a two-player parity game and
 synthesises the permissive strategy-template pair (Π_r, Π_h) of Prop. 2 of
-Gitelson, Nayak, Raha and Schmuck, *Maximal Adaptation, Minimal Guidance*.
+Gitelson, Nayak, Raha and Schmuck, *Maximal Adaptation, Minimal Guidance*,
+and runs the adaptive robot with its tunable feedback of Section IV-C.
 
     >>> import hrli
     >>> result = hrli.compile("domain.pddl", "problem.pddl", "task.ltl")  # doctest: +SKIP
+    >>> ctrl = hrli.Controller(hrli.load("templates.json"), alpha=0.05, seed=1)  # doctest: +SKIP
+
+The names below are imported on first use, so ``import hrli`` stays cheap.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:
     from hrli.driver import CompileResult
+    from hrli.errors import HrliError
+    from hrli.runtime.controller import (
+        Controller,
+        Move,
+        NotYourTurn,
+        TurnFeedback,
+        Violation,
+        load,
+    )
+    from hrli.runtime.templates import Templates
+    from hrli.runtime.tracker import ActionNotAvailable
+
+#: public name -> the module that defines it (imported lazily by ``__getattr__``)
+_LAZY = {
+    "Controller": "hrli.runtime.controller",
+    "Move": "hrli.runtime.controller",
+    "NotYourTurn": "hrli.runtime.controller",
+    "TurnFeedback": "hrli.runtime.controller",
+    "Violation": "hrli.runtime.controller",
+    "load": "hrli.runtime.controller",
+    "Templates": "hrli.runtime.templates",
+    "ActionNotAvailable": "hrli.runtime.tracker",
+    "HrliError": "hrli.errors",
+    "CompileResult": "hrli.driver",
+}
 
 
-def compile(*paths: str, **options: Any) -> CompileResult:  # noqa: A001 - the design card's name
-    """Run the whole pipeline; see :func:`hrli.driver.compile_files`."""
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hrli' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def compile(*paths: str, **options: Any) -> CompileResult:  # noqa: A001 - the library's verb
+    """Run the whole pipeline on files; see :func:`hrli.driver.compile_files`."""
     from hrli.driver import compile_files
 
     return compile_files(*paths, **options)
 
 
-__all__ = ["compile", "__version__"]
+__all__ = [
+    "ActionNotAvailable",
+    "CompileResult",
+    "Controller",
+    "HrliError",
+    "Move",
+    "NotYourTurn",
+    "Templates",
+    "TurnFeedback",
+    "Violation",
+    "__version__",
+    "compile",
+    "load",
+]
