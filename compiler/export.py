@@ -156,9 +156,10 @@ def dumps(doc: Mapping[str, Any]) -> str:
 
 
 def write_atomic(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and a rename.
+    """Write ``text`` to ``path`` (``-``: stdout) with :func:`hrli.fileio.write_text_atomic`.
 
-    A failure midway never leaves a half-written output file behind.
+    A failure midway never leaves a half-written output file behind; devices,
+    FIFOs and symbolic links are honoured (docs/cli.md, "Output paths").
     """
     write_text_atomic(path, text)
 

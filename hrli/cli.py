@@ -275,10 +275,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
     out = args.output or (Path(task_path).stem + ".templates.json")
-    if out == "-":
-        sys.stdout.write(text)
-    else:
-        write_atomic(out, text)
+    write_atomic(out, text)
     if args.hoa:
         write_atomic(args.hoa, game_to_hoa(result.game))
     if args.pg:
@@ -376,10 +373,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
     )
     text = dumps(doc)
-    if args.output and args.output != "-":
-        write_atomic(args.output, text)
-    else:
-        sys.stdout.write(text)
+    write_atomic(args.output or "-", text)
     return EXIT_OK if pair.cooperative[game.initial] else EXIT_NEGATIVE
 
 

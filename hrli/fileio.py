@@ -1,50 +1,303 @@
-"""Atomic output files: write to a temporary file, then rename (no half-written output).
+"""Output files that appear whole or not at all, and input files read with a bound.
 
-A neutral module (like :mod:`hrli.errors`): the compiler's export and the
-runtime's logs and figures both write through it.
+A neutral module (like :mod:`hrli.errors`): the compiler's export, the CLI
+and the runtime's logs and figures all write through :class:`OutputFile`,
+and every reader of a user-named file goes through :func:`read_regular`.
+
+What an output path may name, and what happens (docs/cli.md, "Output paths"):
+
+* ``-``: standard output (no atomicity: the bytes stream out as written).
+* a regular file, or a path that does not exist yet: the content goes to an
+  unnamed temporary file in the target's directory (Linux ``O_TMPFILE``; a
+  named ``.hrli-*`` file elsewhere) that is linked and renamed over the
+  target only once it is complete, so a reader sees the old file or the whole
+  new one and a killed process leaves nothing behind.  A file being replaced
+  keeps its permission bits.
+* a symbolic link: it is followed and its final target is replaced; the link
+  itself stays.
+* a character device or a FIFO (``/dev/null``, ``/dev/stdout``, a named
+  pipe): written straight through — renaming over it would replace the
+  device with a regular file.
+* a directory, a block device or a socket: refused with a :class:`HrliError`
+  (exit code 2) before anything is written.
 """
 
 from __future__ import annotations
 
+import io
 import os
-import tempfile
+import secrets
+import stat
+import sys
 from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
 
 from hrli.errors import HrliError
 
+#: Default bound for :func:`read_regular`: far above any file hrli writes for
+#: interactive use, low enough that a mistaken path cannot exhaust memory.
+DEFAULT_READ_LIMIT = 4 << 30
+
 
 def _umask() -> int:
-    mask = os.umask(0)
+    """The process umask, read without changing it where the kernel tells it (Linux ≥ 4.7).
+
+    ``os.umask`` can only be read by setting it, which races with threads
+    creating files (the play server writes logs from worker threads).
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
 
 
-def temp_beside(path: str | os.PathLike[str], suffix: str = "") -> tuple[int, str]:
-    """A temporary file in ``path``'s directory, with the permissions of a normal new file.
+def _classify(path: str) -> tuple[str, str, int | None]:
+    """``(kind, real_path, mode)`` of an output path; ``kind`` is ``stream``, ``file`` or ``new``.
 
-    ``mkstemp`` creates files readable by their owner only; the final file
-    should get the usual ``0o666 & ~umask``.
+    Raises :class:`HrliError` for a target that cannot be an output.
     """
-    directory = Path(os.path.abspath(os.fspath(path))).parent
-    directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".hrli-", suffix=suffix, dir=directory)
-    os.chmod(tmp, 0o666 & ~_umask())
-    return fd, tmp
+    try:
+        st = os.stat(path)  # follows symlinks: what matters is what they point to
+    except FileNotFoundError:
+        # A new file, or a dangling link: create the file the link names.
+        return "new", os.path.realpath(path), None
+    except OSError as exc:
+        raise HrliError(f"cannot write {path}: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise HrliError(f"cannot write {path}: it is a directory (name a file inside it)")
+    if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
+        return "stream", path, None
+    if stat.S_ISREG(st.st_mode):
+        return "file", os.path.realpath(path), stat.S_IMODE(st.st_mode)
+    what = "a block device" if stat.S_ISBLK(st.st_mode) else "a socket or other special file"
+    raise HrliError(f"cannot write {path}: it is {what}")
+
+
+class OutputFile:
+    """A file being written; it replaces its target only on :meth:`commit`.
+
+    Use it as a context manager: a normal exit commits, an exception aborts
+    (the target is left as it was).  ``binary`` selects a bytes handle;
+    otherwise text is written as UTF-8 with ``\\n`` line ends.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, binary: bool = False) -> None:
+        self.path = os.fspath(path)
+        self._tmp_named: str | None = None  # a named temporary (no O_TMPFILE)
+        self._unnamed = False  # an O_TMPFILE descriptor, linked on commit
+        self._real = self.path
+        self._closed = False
+        self._fd = -1
+        self.handle: IO[Any]
+        if self.path == "-":
+            self._kind = "stdout"
+            self.handle = sys.stdout.buffer if binary else sys.stdout
+            return
+        self._kind, self._real, keep_mode = _classify(self.path)
+        try:
+            if self._kind == "stream":
+                self._fd = os.open(self._real, os.O_WRONLY | os.O_CLOEXEC)
+            else:
+                self._fd = self._open_temporary(keep_mode)
+        except OSError as exc:
+            raise HrliError(f"cannot write {self.path}: {exc.strerror}") from None
+        # closefd=False: the descriptor outlives the handle, for linkat on commit.
+        raw = os.fdopen(self._fd, "wb", closefd=False)
+        self.handle = raw if binary else io.TextIOWrapper(raw, encoding="utf-8", newline="")
+
+    def _open_temporary(self, keep_mode: int | None) -> int:
+        directory = os.path.dirname(self._real) or "."
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        mode = keep_mode if keep_mode is not None else 0o666 & ~_umask()
+        flag = getattr(os, "O_TMPFILE", 0)
+        if flag and os.path.isdir("/proc/self/fd"):
+            try:
+                fd = os.open(directory, flag | os.O_RDWR | os.O_CLOEXEC, 0o600)
+            except OSError:
+                pass  # this file system has no unnamed files: fall back to a named one
+            else:
+                os.fchmod(fd, mode)
+                self._unnamed = True
+                return fd
+        for _ in range(100):
+            name = os.path.join(directory, f".hrli-{secrets.token_hex(6)}.tmp")
+            try:
+                fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o600)
+            except FileExistsError:
+                continue
+            os.fchmod(fd, mode)
+            self._tmp_named = name
+            return fd
+        raise HrliError(f"cannot write {self.path}: no free temporary name in {directory}")
+
+    # ---------------------------------------------------------------- writing
+    def write(self, data: Any) -> int:
+        """Write text (or bytes, for a binary file); returns what the handle returns."""
+        return int(self.handle.write(data))
+
+    def commit(self) -> None:
+        """Make the content the target's; the file is closed afterwards."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._kind == "stdout":
+            self.handle.flush()
+            return
+        try:
+            self.handle.close()  # flushes the text layer and the buffer; keeps the descriptor
+            if self._kind == "file" or self._kind == "new":
+                if self._unnamed:
+                    # linkat cannot replace an existing file and rename can (atomically),
+                    # so the finished file gets a name first, for a moment.
+                    self._tmp_named = self._link_unnamed()
+                assert self._tmp_named is not None
+                os.replace(self._tmp_named, self._real)
+                self._tmp_named = None
+        except OSError as exc:
+            self._discard()
+            raise HrliError(f"cannot write {self.path}: {exc.strerror}") from None
+        finally:
+            os.close(self._fd)
+
+    def _link_unnamed(self) -> str:
+        directory = os.path.dirname(self._real) or "."
+        for _ in range(100):
+            name = os.path.join(directory, f".hrli-{secrets.token_hex(6)}.tmp")
+            try:
+                _link_descriptor(self._fd, name)
+            except FileExistsError:
+                continue
+            except OSError:
+                # No linkat here: copy the finished bytes into a named file instead.
+                self._tmp_named = name
+                _copy_descriptor(self._fd, name)
+            return name
+        raise FileExistsError(17, "no free temporary name")
+
+    def abort(self) -> None:
+        """Drop what was written; the target stays as it was."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._kind == "stdout":
+            return
+        try:
+            self.handle.close()
+        except OSError:
+            pass  # nothing written is kept, so a failed flush does not matter
+        finally:
+            self._discard()
+            os.close(self._fd)
+
+    def _discard(self) -> None:
+        if self._tmp_named is not None:
+            try:
+                os.unlink(self._tmp_named)
+            except OSError:
+                pass
+            self._tmp_named = None
+
+    def __enter__(self) -> OutputFile:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.abort()
+
+
+def _link_descriptor(fd: int, name: str) -> None:
+    """``linkat(AT_FDCWD, "/proc/self/fd/N", AT_FDCWD, name, AT_SYMLINK_FOLLOW)``.
+
+    :func:`os.link` cannot do this: on Linux it calls ``link(2)``, which links
+    the ``/proc`` magic link itself and fails with ``EXDEV``; ``linkat`` with
+    ``AT_SYMLINK_FOLLOW`` links the unnamed file the descriptor refers to.
+    """
+    import ctypes
+    import ctypes.util
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    at_fdcwd, at_symlink_follow = -100, 0x400
+    rc = libc.linkat(
+        at_fdcwd, f"/proc/self/fd/{fd}".encode(), at_fdcwd, os.fsencode(name), at_symlink_follow
+    )
+    if rc != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, os.strerror(err), name)
+
+
+def _copy_descriptor(fd: int, name: str) -> None:
+    os.lseek(fd, 0, os.SEEK_SET)
+    mode = stat.S_IMODE(os.fstat(fd).st_mode)
+    out = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, mode)
+    try:
+        while chunk := os.read(fd, 1 << 24):
+            view = memoryview(chunk)
+            while view:
+                view = view[os.write(out, view) :]
+    finally:
+        os.close(out)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one."""
+    """Write ``text`` to ``path`` (``-``: stdout); readers see the old file or the whole new one."""
+    with OutputFile(path) as out:
+        out.write(text)
+
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+    """The bytes version of :func:`write_text_atomic`."""
+    with OutputFile(path, binary=True) as out:
+        out.write(data)
+
+
+def read_regular(
+    path: str | os.PathLike[str], *, limit: int = DEFAULT_READ_LIMIT, what: str = "file"
+) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or a clear :class:`HrliError`.
+
+    A path named inside another file (a log's templates file, say) could name
+    ``/dev/zero`` or a FIFO, which would be read forever: only regular files
+    are read, and the size is checked before reading and bounded while reading.
+    """
+    p = os.fspath(path)
     try:
-        fd, tmp = temp_beside(path)
+        fd = os.open(p, os.O_RDONLY | os.O_CLOEXEC | getattr(os, "O_NONBLOCK", 0))
     except OSError as exc:
-        raise HrliError(f"cannot write {os.fspath(path)}: {exc.strerror}") from None
+        raise HrliError(f"cannot read {what} {p}: {exc.strerror}") from None
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise HrliError(f"cannot read {what} {p}: not a regular file")
+        if st.st_size > limit:
+            raise HrliError(
+                f"cannot read {what} {p}: {st.st_size:,} bytes, more than the limit of {limit:,}"
+            )
+        chunks: list[bytes] = []
+        total = 0
+        while True:
+            chunk = os.read(fd, min(1 << 24, limit + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+            if total > limit:
+                raise HrliError(f"cannot read {what} {p}: it grew beyond the limit of {limit:,}")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise HrliError(f"cannot read {what} {p}: {exc.strerror}") from None
+    finally:
+        os.close(fd)

@@ -15,10 +15,10 @@ import os
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from types import TracebackType
-from typing import IO, Any
+from typing import Any
 
 from hrli.errors import HrliError
-from hrli.fileio import temp_beside
+from hrli.fileio import OutputFile
 from hrli.runtime.templates import Templates
 from hrli.runtime.tracker import Tracker
 
@@ -107,33 +107,24 @@ class EventWriter:
 
     def __init__(self, path: str | os.PathLike[str], header: Mapping[str, Any]) -> None:
         self.path = os.fspath(path)
-        try:
-            fd, self._tmp = temp_beside(self.path)
-        except OSError as exc:
-            raise HrliError(f"cannot write {self.path}: {exc.strerror}") from None
-        self._fh: IO[str] | None = os.fdopen(fd, "w", encoding="utf-8")
+        self._out: OutputFile | None = OutputFile(self.path)
         head = {"kind": "run", "format": EVENTS_FORMAT, "version": EVENTS_VERSION}
         head.update(header)
-        self._fh.write(dumps_line(head))
+        self._out.write(dumps_line(head))
 
     def write(self, event: StepEvent) -> None:
-        assert self._fh is not None, "log already closed"
-        self._fh.write(dumps_line(event.to_json()))
+        assert self._out is not None, "log already closed"
+        self._out.write(dumps_line(event.to_json()))
 
     def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
-            os.replace(self._tmp, self.path)
+        if self._out is not None:
+            self._out.commit()
+            self._out = None
 
     def abort(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
-            try:
-                os.unlink(self._tmp)
-            except OSError:
-                pass
+        if self._out is not None:
+            self._out.abort()
+            self._out = None
 
     def __enter__(self) -> EventWriter:
         return self

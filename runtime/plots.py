@@ -10,7 +10,6 @@ summary figure plots the final values against α.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,7 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from hrli.fileio import temp_beside  # noqa: E402
+from hrli.fileio import OutputFile  # noqa: E402
 
 if TYPE_CHECKING:
     from hrli.runtime.experiment import RunRow, Scenario
@@ -42,17 +41,9 @@ def _curves(rows: Sequence[RunRow]) -> tuple[list[int], list[list[float]]]:
 
 
 def _save(fig: Any, path: Path) -> None:
-    fd, tmp = temp_beside(path, suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        with OutputFile(path, binary=True) as out:
+            fig.savefig(out.handle, format="png", dpi=110)
     finally:
         plt.close(fig)
 
