@@ -213,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip"),
+        choices=("every-skip", "repeat-skip", "lasso"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
     p.set_defaults(run=cmd_experiment)

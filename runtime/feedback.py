@@ -32,6 +32,20 @@ With ``live_rule="repeat-skip"`` (an alternative, not the default) a
 another edge while the group was active since the group was last served:
 only returning to the same source without progress is blamed.
 
+With ``live_rule="lasso"`` a skip is blamed only when it closes a *losing
+lasso* (docs/runtime.md, "The lasso rule"): let ``c`` be the priority of the
+group's condition set.  A group is *discharged* by taking one of its edges or
+by visiting any vertex of even priority above ``c`` (the objective made the
+progress the group asks for, by whatever path).  A human move leaving a
+source ``v`` by an edge ``e`` outside ``H`` is a violation iff the human
+already took ``e`` earlier, and between that earlier move and now the play
+visited the condition set and the group was not discharged.  The segment
+between the two moves along ``e`` is then a cycle through ``e`` that visits
+``C`` and whose largest priority is odd: repeated, it violates the live
+group *and* loses the parity objective, so the human is blamed only for
+behaviour that, continued, defeats the robot's task.  A group is active, for
+the requests the robot makes, from a visit of ``C`` until it is discharged.
+
 *Frequency.*  The fraction of violating moves among the last ``window``
 human moves (all human moves so far while fewer have been made);
 ``window=None`` uses all human moves since the start (the cumulative rate).
@@ -100,7 +114,7 @@ NO_FEEDBACK = Feedback()
 #: human move that leaves a source of an active group by another edge; "repeat-skip" blames
 #: such a move only at a source already skipped since the group was last served (the run came
 #: back to the same source without progress), a reading closer to the infinitary semantics.
-LIVE_RULES = ("every-skip", "repeat-skip")
+LIVE_RULES = ("every-skip", "repeat-skip", "lasso")
 
 
 def request_sentence(names: list[str]) -> str:
@@ -154,6 +168,20 @@ class FeedbackMonitor:
         self._last_visit = [-2] * len(templates.condition_sets)
         self._last_served = [-1] * len(self.tpl.live_groups)
         self._conditions_at: dict[int, tuple[int, ...]] = {}
+        # "lasso": the priority c of each group's condition set, the last visit of an
+        # even priority above each such c, and the last skip of each (group, edge).
+        self._group_priority: list[int] = []
+        self._thresholds: tuple[int, ...] = ()
+        self._last_above: dict[int, int] = {}
+        self._last_skip: dict[tuple[int, int], int] = {}
+        if live_rule == "lasso":
+            top = [
+                int(templates.priority[members].max()) if members.any() else -1
+                for members in templates.condition_sets
+            ]
+            self._group_priority = [top[g.condition] for g in self.tpl.live_groups]
+            self._thresholds = tuple(sorted(set(self._group_priority)))
+            self._last_above = {c: -1 for c in self._thresholds}
         self._visit(templates.initial if start is None else start)
 
     # ----------------------------------------------------------- state
@@ -167,7 +195,14 @@ class FeedbackMonitor:
     def active(self, group: int) -> bool:
         """Is live group ``group`` of Π_h active (an open request, see module docstring)?"""
         g = self.tpl.live_groups[group]
-        return self._last_visit[g.condition] > self._last_served[group]
+        return self._last_visit[g.condition] > self._reset(group)
+
+    def _reset(self, group: int) -> int:
+        """When the group's obligation was last met: served, or (lasso) discharged."""
+        served = self._last_served[group]
+        if self.live_rule != "lasso":
+            return served
+        return max(served, self._last_above[self._group_priority[group]])
 
     def _visit(self, v: int) -> None:
         conds = self._conditions_at.get(v)
@@ -176,6 +211,20 @@ class FeedbackMonitor:
             self._conditions_at[v] = conds
         for c in conds:
             self._last_visit[c] = self._clock
+        if self._thresholds:
+            p = int(self.t.priority[v])
+            if p % 2 == 0:
+                for c in self._thresholds:
+                    if c >= p:
+                        break
+                    self._last_above[c] = self._clock
+
+    def _closes_losing_lasso(self, group: int, edge: int) -> bool:
+        """The lasso rule: ``edge`` skipped the group before, C visited since, no reset since."""
+        earlier = self._last_skip.get((group, edge))
+        if earlier is None or earlier < self._reset(group):
+            return False
+        return self._last_visit[self.tpl.live_groups[group].condition] > earlier
 
     # ----------------------------------------------------------- feedback
     def advise(self, v: int) -> Feedback:
@@ -220,11 +269,18 @@ class FeedbackMonitor:
             found.append(Violation("unsafe", edge))
         if tpl.co_live[edge]:
             found.append(Violation("co_live", edge))
-        repeat = self.live_rule == "repeat-skip"
+        rule = self.live_rule
         for gi in tpl.groups_at.get(v, ()):
-            if self.active(gi) and edge not in tpl.live_groups[gi].edge_set:
-                if not repeat or v in self._skipped.get(gi, ()):
-                    found.append(Violation("live_group", edge, gi))
+            if edge in tpl.live_groups[gi].edge_set:
+                continue
+            if rule == "lasso":
+                blamed = self._closes_losing_lasso(gi, edge)
+            else:
+                blamed = self.active(gi) and (
+                    rule == "every-skip" or v in self._skipped.get(gi, ())
+                )
+            if blamed:
+                found.append(Violation("live_group", edge, gi))
         return found
 
     def record(self, edge: int) -> list[Violation]:
@@ -251,6 +307,10 @@ class FeedbackMonitor:
             for gi in self.tpl.groups_at.get(v, ()):
                 if self.active(gi) and edge not in self.tpl.live_groups[gi].edge_set:
                     self._skipped.setdefault(gi, set()).add(v)
+        if int(t.owner[v]) == HUMAN and self.live_rule == "lasso":
+            for gi in self.tpl.groups_at.get(v, ()):
+                if edge not in self.tpl.live_groups[gi].edge_set:
+                    self._last_skip[(gi, edge)] = self._clock + 1
         served = self._clock + 1
         for gi in self.tpl.groups_of_edge.get(edge, ()):
             self._last_served[gi] = served

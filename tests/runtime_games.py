@@ -214,3 +214,30 @@ def kitchen_docs() -> tuple[dict[str, Any], dict[str, Any]]:
 def write(doc: dict[str, Any], path: Path) -> str:
     path.write_text(json.dumps(doc, sort_keys=True), encoding="utf-8")
     return str(path)
+
+
+def detour_doc() -> dict[str, Any]:
+    """Two ways to the goal, and a stall, for the live-group violation rules.
+
+    State 0 (human): ``(serve)`` -> 1, the goal directly; ``(detour)`` -> 2, a
+    robot state from which the robot's ``(finish)`` reaches the goal 1 as well;
+    ``(stall)`` -> 3, a robot state whose only move ``(back)`` returns to 0
+    without the goal.  State 1 (robot): ``(reset)`` -> 0.  Task G F goal
+    (priority 2 at the goal, 1 elsewhere).
+
+    Π_h, read off the graph as the construction would give it: one live group
+    {serve}, conditioned on the priority-1 vertices (0, 2 and 3).  The detour
+    reaches the goal by another path; the stall never does.
+    """
+    doc = product_doc(
+        propositions=["goal"],
+        states=[([], "human", 0), (["(served)"], "robot", 1), (["(detoured)"], "robot", 0),
+                (["(stalled)"], "robot", 0)],
+        edges=[(0, 1, "(serve)"), (0, 2, "(detour)"), (0, 3, "(stall)"),
+               (1, 0, "(reset)"), (2, 1, "(finish)"), (3, 0, "(back)")],
+        automaton=BUCHI_GOAL,
+    )
+    doc["condition_sets"] = [sorted(vertex(doc, g) for g in (0, 2, 3))]
+    doc["templates"]["human"]["live_groups"] = [
+        {"condition": 0, "edges": [edge(doc, 0, "(serve)")]}]
+    return doc

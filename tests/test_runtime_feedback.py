@@ -158,3 +158,79 @@ def test_repeat_skip_rule_blames_only_returns_without_progress() -> None:
         False, True, False, False, True]
     with pytest.raises(ValueError, match="live_rule"):
         FeedbackMonitor(t, alpha=0.0, live_rule="sometimes")
+
+
+def _detour_play(rule: str, human: list[str]) -> list[bool]:
+    """Live-group blame per human move on the detour game (robot moves are forced)."""
+    t = load_templates(G.detour_doc())
+    m = FeedbackMonitor(t, alpha=0.0, window=None, live_rule=rule)
+    tr = Tracker(t)
+    blamed = []
+    for action in human:
+        assert tr.state == 0
+        step = tr.step(action)
+        blamed.append(any(v.kind == "live_group" for v in m.record(step.edge)))
+        while int(t.owner[tr.vertex]) == 0:  # the robot's forced moves back to state 0
+            (e,) = t.out_edges(tr.vertex)
+            m.record(int(e))
+            tr.step_edge(int(e))
+    return blamed
+
+
+def test_lasso_rule_never_blames_another_path_to_the_goal() -> None:
+    # Every detour reaches the goal (priority 2 > the condition's 1) before the
+    # human is back at the source: the group is discharged each time.
+    assert _detour_play("lasso", ["(detour)"] * 6) == [False] * 6
+    # The per-move rules blame the same human for not taking the group's edge:
+    assert _detour_play("every-skip", ["(detour)"] * 6) == [True] * 6
+    assert _detour_play("repeat-skip", ["(detour)"] * 6) == [False] + [True] * 5
+
+
+def test_lasso_rule_blames_a_stall_from_its_second_round() -> None:
+    # By hand: the first stall leaves state 0 once (no cycle yet); the second closes
+    # the cycle 0 -> 3 -> 0, which visits the condition (0 and 3 have priority 1)
+    # and never the goal: repeated, it loses G F goal.
+    assert _detour_play("lasso", ["(stall)"] * 4) == [False, True, True, True]
+    # Serving the group forgets the skips; so does reaching the goal by the detour,
+    # and a detour after a stall does not repeat the stall's cycle.
+    assert _detour_play("lasso", ["(stall)", "(serve)", "(stall)", "(stall)"]) == [
+        False, False, False, True]
+    assert _detour_play("lasso", ["(stall)", "(detour)", "(stall)", "(stall)"]) == [
+        False, False, False, True]
+
+
+def test_lasso_rule_catches_alternating_stalls() -> None:
+    # Two stalling loops taken in turn never repeat the previous move, but each
+    # repeats its own loop: blamed from the second round of each.
+    doc = G.detour_doc()
+    # A second stall: state 3 also has (back2) -> 0, and state 0 a (stall2) -> 3
+    # is modelled by reusing the stall state through another action name.
+    doc["edges"]["source"].append(0)
+    doc["edges"]["target"].append(3)
+    doc["edges"]["action"].append("(stall2)")
+    t = load_templates(doc)
+    m = FeedbackMonitor(t, alpha=0.0, window=None, live_rule="lasso")
+    tr = Tracker(t)
+    blamed = []
+    for action in ["(stall)", "(stall2)"] * 3:
+        step = tr.step(action)
+        blamed.append(any(v.kind == "live_group" for v in m.record(step.edge)))
+        back = tr.step("(back)")
+        m.record(back.edge)
+    assert blamed == [False, False, True, True, True, True]
+
+
+def test_lasso_rule_requests_only_while_undischarged() -> None:
+    t = load_templates(G.detour_doc())
+    m = FeedbackMonitor(t, alpha=0.0, window=None, live_rule="lasso")
+    tr = Tracker(t)
+    v0 = tr.vertex
+    assert m.active(0)  # the start vertex is in the condition set
+    step = tr.step("(detour)")
+    m.record(step.edge)
+    step = tr.step("(finish)")  # reaches the goal: discharged
+    m.record(step.edge)
+    assert not m.active(0)
+    step = tr.step("(reset)")  # back at state 0, a condition vertex: active again
+    m.record(step.edge)
+    assert tr.vertex == v0 and m.active(0)
