@@ -66,7 +66,12 @@ class DeadEndError(HrliError):
 
 
 class ExplorationInterrupted(LimitExceeded):
-    """Ctrl-C during exploration; carries how far it got."""
+    """Ctrl-C during exploration; carries how far it got.
+
+    Exit code 130 like any other interruption (128 + SIGINT): a script must
+    not read an interrupted run as bad input."""
+
+    exit_code = 130
 
 
 class _HashCollision(Exception):

@@ -2,22 +2,27 @@
 
 Exit codes (tested in ``tests/test_cli.py``): 0 success, 1 a negative answer
 (the task cannot be met even with a cooperative human; a verification
-failed), 2 a user error (bad input, bad option), 130 interrupted.
+failed), 2 a user error (bad input, bad option, a resource limit reached),
+3 an internal error (a bug in hrli: one line asks for a report, ``--debug``
+shows the traceback), 130 interrupted (SIGINT), 128 + N terminated by signal
+N (SIGTERM, SIGHUP).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from hrli import __version__
 from hrli.errors import HrliError
 
-EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -91,6 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
         "templates (Π_r, Π_h).",
     )
     parser.add_argument("--version", action="version", version=f"hrli {__version__}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help="on an internal error, print the full traceback",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     p = sub.add_parser(
@@ -474,9 +484,37 @@ def cmd_replay(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwind (so ``finally`` blocks kill child
+    processes and remove temporary files), then exit 128 + the signal number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum: int, _frame: object) -> None:
+    raise Terminated(signum)
+
+
+def _install_signal_handlers() -> list[tuple[int, object]]:
+    """Turn SIGTERM/SIGHUP into :class:`Terminated` (main thread only)."""
+    saved: list[tuple[int, object]] = []
+    for name in ("SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is None:
+            continue
+        try:
+            saved.append((signum, signal.signal(signum, _raise_terminated)))
+        except ValueError:  # not the main thread (an embedding application)
+            break
+    return saved
+
+
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    saved = _install_signal_handlers()
     try:
         return handler(args)
     except HrliError as exc:
@@ -485,8 +523,40 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     except KeyboardInterrupt:
         print("hrli: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Terminated as exc:
+        print(f"hrli: terminated by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except BrokenPipeError:
         return EXIT_OK
+    except MemoryError:
+        # Not a bug: the input needs more memory than this machine has.
+        print(
+            "hrli: out of memory; the input is too large for this machine "
+            "(see 'Resource limits' in the README)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    except Exception as exc:
+        # Anything else is a bug in hrli, never an answer about the task:
+        # it must not exit 1 ("the task cannot be met") or 2 (bad input).
+        if args.debug:
+            traceback.print_exc()
+        print(
+            f"hrli: internal error ({type(exc).__name__}: {_first_line(exc)}); this is a bug "
+            "in hrli, please report it with the command and its input files "
+            "(rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+    finally:
+        for signum, previous in saved:
+            signal.signal(signum, previous)  # type: ignore[arg-type]
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    line = text.splitlines()[0] if text else ""
+    return line[:200]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
