@@ -7,10 +7,16 @@ STAMP  := $(VENV)/.hrli-installed
 
 .PHONY: demo test lint bench clean browser
 
+# The ROS wheels pull in lark-parser 0.12 (for message generation, which works with
+# lark 1.x too); it installs into the same `lark` package as lark 1.x, overwrites it
+# when installed later and brings stubs that hide lark 1.x's types from mypy.  The
+# last two lines remove it and put lark 1.x's files back (README, "Dependencies").
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,ros,pettingzoo]'
+	$(BIN)/python -m pip uninstall --quiet --yes lark-parser
+	$(BIN)/python -m pip install --quiet --force-reinstall --no-deps 'lark>=1.1.9'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -31,7 +37,7 @@ browser:
 	fi
 
 lint: $(STAMP)
-	$(BIN)/ruff check hrli compiler solver runtime grammars tests bench
+	$(BIN)/ruff check hrli compiler solver runtime grammars envs tests bench
 	$(BIN)/python tools/typecheck.py
 
 bench: $(STAMP)

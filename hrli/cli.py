@@ -227,6 +227,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
     p.set_defaults(run=cmd_experiment)
+
+    p = sub.add_parser(
+        "ros",
+        help="run the adaptive robot as the ROS 2 node hrli_robot",
+        description="Start the ROS 2 node hrli_robot on a robot's templates file: it reads "
+        "the human's moves on hrli/human_action and publishes hrli/robot_action, "
+        "hrli/feedback and hrli/state (docs/runtime.md, 'ROS 2'). Needs the 'ros' extra.",
+    )
+    p.add_argument("templates", metavar="TEMPLATES", help="the robot's templates file")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold in [0, 1] (ROS parameter 'alpha')")
+    p.add_argument("--seed", type=int, help="seed of the robot's choices (ROS parameter 'seed')")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                   metavar="ARG", help="the rest are ROS's own arguments, e.g. "
+                   "--ros-args -r __ns:=/arm (a namespace for every topic)")
+    p.set_defaults(run=cmd_ros)
     return parser
 
 
@@ -419,6 +435,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     from hrli.runtime.experiment import main_experiment_cli
 
     return main_experiment_cli(args)
+
+
+def cmd_ros(args: argparse.Namespace) -> int:
+    from hrli.envs.ros import main_ros
+
+    ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
+    return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
 
 
 def _alphas(text: str) -> list[float]:

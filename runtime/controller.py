@@ -36,7 +36,9 @@ from hrli.runtime.robot import Robot
 from hrli.runtime.templates import HUMAN, PLAYERS, ROBOT, Templates, action_words, load_templates
 from hrli.runtime.tracker import ActionNotAvailable, Tracker
 
-__all__ = ["Controller", "Move", "NotYourTurn", "TurnFeedback", "Violation", "load"]
+__all__ = [
+    "Controller", "Move", "NotYourTurn", "TurnFeedback", "Violation", "accepting_priority", "load",
+]
 
 
 def load(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templates:
@@ -197,7 +199,7 @@ class Controller:
         self.adaptive = adaptive
         self.progress = progress
         self._alpha = alpha
-        self._top = _accepting_priority(t)
+        self._top = accepting_priority(t)
         self._sinks = _automaton_sinks(t)
         self._start()
 
@@ -217,6 +219,17 @@ class Controller:
         if seed is not None:
             self.seed = seed
         self._start()
+
+    def reseed(self, seed: int | str) -> None:
+        """Seed the robot's choices anew and go on from the current vertex.
+
+        Unlike :meth:`reset`, the play, its history and the monitor stay: only
+        the robot's future choices change (a runtime parameter such as the ROS
+        node's ``seed``).  The robot after ``reseed(s)`` chooses as a fresh
+        robot seeded with ``s`` would from here.
+        """
+        self.seed = seed
+        self._robot = Robot(self.templates, seed, adaptive=self.adaptive, progress=self.progress)
 
     # ------------------------------------------------------------------ state
     @property
@@ -505,8 +518,12 @@ class Controller:
         return move
 
 
-def _accepting_priority(t: Templates) -> int | None:
-    """The priority of a goal visit: the automaton's largest priority, if even."""
+def accepting_priority(t: Templates) -> int | None:
+    """The priority of a goal visit: the automaton's largest priority, if even, else None.
+
+    A vertex of this priority is what :attr:`Controller.accepting` reports; the
+    PettingZoo bridge rewards visits to it in either player's file.
+    """
     top = t.max_automaton_priority
     if top is None:
         top = int(t.priority.max()) if t.n_vertices else 0
