@@ -201,3 +201,41 @@ def test_a_namespace_moves_every_topic(grid_file: Path, node_factory: Any) -> No
     assert "listening on /arm/hrli/human_action" in node.stderr()
     out = _play(env, ["--moves", "3", "--ros-args", "-r", "__ns:=/arm"])
     assert sum(e["topic"] == "robot_action" for e in out["log"]) == 3
+
+
+def _snippet(name: str) -> str:
+    text = (ROOT / "docs" / "runtime.md").read_text()
+    block = text.split(f"<!-- snippet: {name} -->", 1)[1]
+    return block.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+def test_the_ten_line_client_of_the_docs(grid_file: Path, node_factory: Any,
+                                         tmp_path: Path) -> None:
+    import time
+
+    code = _snippet("ros-client")
+    assert len(code.strip().splitlines()) <= 12
+    node, env = node_factory([str(grid_file), "--seed", "2"], offset=2)
+    out_path = tmp_path / "client.out"
+    with open(out_path, "w") as out:
+        client = subprocess.Popen([sys.executable, "-c", code], env=env, cwd=tmp_path,
+                                  stdin=subprocess.DEVNULL, stdout=out,
+                                  stderr=subprocess.STDOUT)
+        try:
+            end = time.monotonic() + 30
+            while out_path.read_text().count("execute (") < 5 and time.monotonic() < end:
+                assert client.poll() is None, out_path.read_text()
+                time.sleep(0.1)
+        finally:
+            client.send_signal(signal.SIGINT)
+            try:
+                client.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                client.kill()
+                client.wait()
+    lines = [x for x in out_path.read_text().splitlines() if x.startswith("execute (")]
+    assert len(lines) >= 5, out_path.read_text()
+    t = hrli.load(grid_file)
+    robot_actions = {t.action[e] for e in range(t.n_edges) if t.owner[t.source[e]] == 0}
+    assert all(x.removeprefix("execute ") in robot_actions for x in lines)
+    assert node.stop() == 0
