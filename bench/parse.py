@@ -4,7 +4,7 @@ Usage::
 
     python bench/parse.py [--files 5] [--repeat 3] [--no-up]
 
-Takes the largest distinct files of ``../shared/corpus/pddl`` (by content: the
+Takes the largest distinct files of ``tests/data/pddl`` (by content: the
 corpus holds several copies of some domains).  A domain file is timed alone;
 a problem file is timed together with its domain, since unified-planning
 cannot read a problem without one, and the MB/s figure counts both files.
@@ -27,7 +27,7 @@ from pathlib import Path
 
 from hrli.compiler.pddl import _parser, parse_domain, parse_problem
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "pddl"
+CORPUS = Path(__file__).resolve().parents[1] / "tests" / "data" / "pddl"
 
 
 def largest(n: int) -> list[tuple[Path, Path | None]]:

@@ -13,12 +13,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import GRID, PDDL_CORPUS, ROOT
 
 from hrli.cli import compile_main, main
-
-ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT / "domains" / "gridworld"
-CORPUS = ROOT.parent / "shared" / "corpus"
 
 
 def hrli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -74,20 +71,7 @@ def test_two_task_files_are_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
 # -- end to end on the bundled gridworld ---------------------------------------------------
 
 
-def _need_pipeline() -> None:
-    for mod in (
-        "hrli.compiler.pddl",
-        "hrli.compiler.task",
-        "hrli.compiler.ground",
-        "hrli.solver.templates",
-    ):
-        pytest.importorskip(mod)
-    if not (GRID / "task.ltl").exists():
-        pytest.skip("gridworld files not present")
-
-
 def test_check_prints_a_one_line_summary() -> None:
-    _need_pipeline()
     proc = hrli(
         "compile",
         str(GRID / "domain.pddl"),
@@ -101,22 +85,18 @@ def test_check_prints_a_one_line_summary() -> None:
 
 
 def test_classical_stats_on_blocks() -> None:
-    pytest.importorskip("hrli.compiler.ground")
-    blocks = CORPUS / "pddl" / "blocks"
-    if not blocks.exists():
-        pytest.skip("corpus absent")
+    blocks = PDDL_CORPUS / "blocks"
     proc = hrli(
         "compile", str(blocks / "domain.pddl"), str(blocks / "probBLOCKS-4-1.pddl"), "--stats"
     )
     assert proc.returncode == 0, proc.stderr
     stats = json.loads(proc.stdout)
-    # corpus/README.md: 125 states and 272 edges.
+    # tests/data/README.md: 125 states and 272 edges, from an independent enumeration.
     assert (stats["states"], stats["edges"]) == (125, 272)
     assert set(stats) >= {"states", "edges", "ground_actions", "fluents", "seconds"}
 
 
 def test_compile_writes_schema_valid_deterministic_json(tmp_path: Path) -> None:
-    _need_pipeline()
     jsonschema = pytest.importorskip("jsonschema")
     outputs = []
     for seed in ("0", "12345"):
@@ -142,7 +122,6 @@ def test_compile_writes_schema_valid_deterministic_json(tmp_path: Path) -> None:
 
 
 def test_bad_task_file_names_line_and_column(tmp_path: Path) -> None:
-    _need_pipeline()
     task = tmp_path / "bad.ltl"
     task.write_text(
         "players robot: place-blue remove-blue\nplayers human: place-red remove-red\n"
@@ -158,7 +137,6 @@ def test_bad_task_file_names_line_and_column(tmp_path: Path) -> None:
 
 
 def test_dump_shows_each_stage() -> None:
-    _need_pipeline()
     files = [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
     proc = hrli("dump", *files, "--until", "game", "--sample", "1")
     assert proc.returncode == 0, proc.stderr

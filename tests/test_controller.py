@@ -17,15 +17,17 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import GRID, OVERCOOKED
 
 import hrli
 
-ROOT = Path(__file__).resolve().parent.parent
-GRID = ROOT / "domains" / "gridworld"
-OC = ROOT / "domains" / "overcooked"
 DOMAINS = {
     "gridworld": (GRID / "domain.pddl", GRID / "problem.pddl", GRID / "task.ltl"),
-    "overcooked": (OC / "domain.pddl", OC / "problem.pddl", OC / "task-compatible.ltl"),
+    "overcooked": (
+        OVERCOOKED / "domain.pddl",
+        OVERCOOKED / "problem.pddl",
+        OVERCOOKED / "task-compatible.ltl",
+    ),
 }
 WINDOW = 100  # the controller's default window
 

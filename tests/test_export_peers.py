@@ -17,12 +17,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CORNER, GRID
 
 import hrli
 
-ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT / "domains" / "gridworld"
-CORNER = ROOT.parent / "shared" / "corpus" / "games" / "corner"
 COSMO = shutil.which("cosmo") or str(Path(sys.executable).parent / "cosmo")
 
 

@@ -18,14 +18,11 @@ import threading
 from pathlib import Path
 
 import pytest
+from conftest import GRID_FILES
 
 from hrli.cli import main
 from hrli.errors import HrliError
 from hrli.fileio import OutputFile, read_regular, write_bytes_atomic, write_text_atomic
-
-ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT / "domains" / "gridworld"
-GRID_FILES = [str(GRID / n) for n in ("domain.pddl", "problem.pddl", "task.ltl")]
 
 
 def _temporaries(directory: Path) -> list[str]:

@@ -16,11 +16,11 @@ from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from conftest import PDDL_CORPUS
 
 from hrli.compiler import model as m
 from hrli.compiler.ground import explore_classical
@@ -28,7 +28,7 @@ from hrli.compiler.pddl import load_pddl
 from hrli.compiler.state_graph import StateGraph
 from hrli.errors import HrliError, LimitExceeded
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "pddl"
+CORPUS = PDDL_CORPUS
 STATE_LIMIT = 5_000  # pairs above this are "too large" for the unit tests
 PAIR_SECONDS = 1  # parse + ground + explore, per pair
 ORACLE_STATES = 400  # unified-planning explores ~200 states/s: compare pairs up to this
@@ -41,17 +41,22 @@ class _Timeout(Exception):
 
 
 @contextmanager
-def _time_limit(seconds: int) -> Iterator[None]:
+def _time_limit(seconds: float) -> Iterator[None]:
+    """Raise :class:`_Timeout` after ``seconds`` of this process's CPU time.
+
+    CPU time, not wall time: on a loaded machine the same pairs are explored.
+    """
+
     def alarm(signum: int, frame: Any) -> None:
         raise _Timeout
 
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.alarm(seconds)
+    previous = signal.signal(signal.SIGVTALRM, alarm)
+    signal.setitimer(signal.ITIMER_VIRTUAL, seconds)
     try:
         yield
     finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
+        signal.signal(signal.SIGVTALRM, previous)
 
 
 def _manifest() -> list[dict[str, str]]:
@@ -146,11 +151,11 @@ def _up_counts(domain: str, problem: str, limit: int) -> tuple[int, int]:
 
 def test_corpus_stats_and_oracle() -> None:
     entries = _manifest()
-    started = time.perf_counter()
+    started = time.process_time()
     explored: list[tuple[dict[str, str], m.Domain, m.Problem, StateGraph]] = []
     outcome: dict[str, int] = {"explored": 0, "too large": 0, "timeout": 0, "unsupported": 0}
     for entry in entries:
-        if time.perf_counter() - started > 45:
+        if time.process_time() - started > 45:
             break
         try:
             with _time_limit(PAIR_SECONDS):
@@ -175,7 +180,7 @@ def test_corpus_stats_and_oracle() -> None:
 
     compared = 0
     for entry, domain, problem, g in explored:
-        if time.perf_counter() - started > TOTAL_SECONDS:
+        if time.process_time() - started > TOTAL_SECONDS:
             break
         if g.n_states > ORACLE_STATES or domain.derived:
             continue  # UP has no axioms

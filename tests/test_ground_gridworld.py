@@ -11,10 +11,10 @@ import os
 import subprocess
 import sys
 from math import factorial
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GRID
 from paper_fig2 import FIG2, TARGETS
 
 from hrli.compiler import model as m
@@ -27,8 +27,6 @@ from hrli.compiler.task import load_task
 from hrli.compiler.task_eval import evaluate
 
 Grid = tuple[m.Domain, m.Problem, m.Task]
-ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT / "domains" / "gridworld"
 
 
 @pytest.fixture(scope="module")

@@ -11,12 +11,12 @@ import pytest
 
 pytest.importorskip("spot")
 
+from conftest import CORNER
+
 from hrli.compiler.export import game_to_hoa  # noqa: E402
 from hrli.compiler.hoa import read_hoa_game  # noqa: E402
 from hrli.errors import GameFormatError  # noqa: E402
 from hrli.solver.game import HUMAN, ROBOT, ParityGame  # noqa: E402
-
-CORNER = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "games" / "corner"
 
 
 def corner(name: str) -> str:

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import OVERCOOKED
 
 up = pytest.importorskip("unified_planning")
 from unified_planning.io import PDDLReader  # noqa: E402
@@ -40,7 +41,7 @@ from unified_planning.shortcuts import (  # noqa: E402
 
 get_environment().credits_stream = None
 
-DIR = Path(__file__).resolve().parents[1] / "domains" / "overcooked"
+DIR = OVERCOOKED
 DOMAIN = DIR / "domain.pddl"
 FULL = DIR / "problem.pddl"
 SMALL = DIR / "problem-small.pddl"
@@ -547,13 +548,10 @@ def test_every_soup_is_deliverable_by_both_and_only_traps_are_stuck(
 
 
 # --------------------------------------------------------------------------
-# hrli's own front end and grounder, when they are there
+# hrli's own front end and grounder
 
 
 def _hrli() -> Any:
-    pytest.importorskip("hrli.compiler.ground")
-    pytest.importorskip("hrli.compiler.pddl")
-    pytest.importorskip("hrli.compiler.task")
     from hrli.compiler import ground as g
     from hrli.compiler import pddl, task
 

@@ -1,6 +1,6 @@
 """The IPC corpus: every pair loads, and hrli agrees with unified-planning.
 
-``../shared/corpus/pddl/MANIFEST.json`` lists 258 domain/problem pairs.
+``tests/data/pddl/MANIFEST.json`` lists 258 domain/problem pairs.
 
 1. Every pair must load (parse + semantic checks) without an error.
 2. Where unified-planning's ``PDDLReader`` accepts a pair, hrli must agree
@@ -42,12 +42,13 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import DATA, PDDL_CORPUS
 
 from hrli.compiler.model import Domain, Problem
 from hrli.compiler.pddl import load_pddl
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "pddl"
-ORACLE = Path(__file__).resolve().parent / "data" / "up_pddl_oracle.json"
+CORPUS = PDDL_CORPUS
+ORACLE = DATA / "up_pddl_oracle.json"
 LIVE_LIMIT = 20_000  # bytes; UP takes seconds on larger pairs
 CATEGORIES = ("types", "objects", "fluents", "actions", "init")
 

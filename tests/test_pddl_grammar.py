@@ -114,8 +114,9 @@ class TestGrammarBuild:
         assert _parser() is _parser()
         assert _parser()[0].options.parser == "lalr"
 
-    def test_strict_mode_when_interegular_is_available(self) -> None:
-        pytest.importorskip("interegular", reason="Lark's strict mode needs interegular")
+    def test_strict_mode(self) -> None:
+        # Lark's strict mode (regex collisions between terminals) needs
+        # interegular, which the dev extra installs.
         Lark.open_from_package(
             "hrli.grammars",
             "pddl.lark",

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import pytest
+from conftest import PDDL_CORPUS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -220,7 +220,7 @@ def test_numbers_survive_exactly() -> None:
 
 # ---------------------------------------------------------------- the corpus
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "pddl"
+CORPUS = PDDL_CORPUS
 
 
 def _files() -> list[tuple[str, str]]:

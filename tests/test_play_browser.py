@@ -19,7 +19,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +36,6 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-ROOT = Path(__file__).resolve().parents[1]
 
 if not Path(CHROMIUM).exists():
     pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
@@ -44,6 +43,7 @@ pytest.importorskip("playwright.sync_api", reason="the playwright Python package
 pytest.importorskip("uvicorn", reason="hrli play needs uvicorn")
 
 import uvicorn  # noqa: E402
+from conftest import ROOT  # noqa: E402
 from playwright.sync_api import Page, sync_playwright  # noqa: E402
 
 from hrli.runtime.play import PlaySession, build_session, create_app, replay  # noqa: E402
@@ -199,33 +199,10 @@ def test_play_gridworld_by_clicking(browser: Any, tmp_path: Path) -> None:
     assert replay(str(log)).ok
 
 
-def _compiled_gridworld(tmp: Path) -> tuple[str, str] | None:
-    """The real gridworld of domains/gridworld, compiled, or None when the compiler is not ready."""
-    task = ROOT / "domains" / "gridworld" / "task.ltl"
-    if not task.exists():
-        return None
-    try:
-        from hrli.driver import compile_files
-
-        out = []
-        for objective in ("robot", "human"):
-            r = compile_files(str(ROOT / "domains/gridworld/domain.pddl"),
-                              str(ROOT / "domains/gridworld/problem.pddl"), str(task),
-                              objective=objective)
-            p = tmp / f"grid.{objective}.json"
-            p.write_text(r.to_json(), encoding="utf-8")
-            out.append(str(p))
-    except Exception as exc:  # the compiler is someone else's work in progress
-        pytest.skip(f"the gridworld does not compile yet: {exc}")
-    return out[0], out[1]
-
-
 @pytest.mark.skipif(not os.environ.get("HRLI_UPDATE_SCREENSHOT"),
                     reason="set HRLI_UPDATE_SCREENSHOT=1 to refresh docs/play-gridworld.png")
-def test_screenshot_of_the_gridworld(browser: Any, tmp_path: Path) -> None:
-    files = _compiled_gridworld(tmp_path)
-    if files is None:
-        files = write_tiny_grid(tmp_path)
+def test_screenshot_of_the_gridworld(browser: Any, compiled_gridworld: tuple[str, str]) -> None:
+    files = compiled_gridworld
     session = build_session(None, None, None, templates_json=files[0], human_json=files[1],
                             seed=2, alpha=0.05, robot_delay=0.05)
     with Served(session, "gridworld") as served:
@@ -247,20 +224,10 @@ def test_screenshot_of_the_gridworld(browser: Any, tmp_path: Path) -> None:
     assert shutil.which(CHROMIUM) is not None
 
 
-def test_play_overcooked_kitchen_by_clicking(browser: Any, tmp_path: Path) -> None:
-    root = ROOT / "domains" / "overcooked"
-    task = root / "task-compatible.ltl"
-    if not task.exists():
-        pytest.skip("domains/overcooked/task-compatible.ltl is not there yet")
-    try:
-        from hrli.driver import compile_files
-
-        r = compile_files(str(root / "domain.pddl"), str(root / "problem-small.pddl"), str(task),
-                          objective="robot")
-    except Exception as exc:  # the compiler is someone else's work in progress
-        pytest.skip(f"the small kitchen does not compile yet: {exc}")
-    robot_json = tmp_path / "kitchen.robot.json"
-    robot_json.write_text(r.to_json(), encoding="utf-8")
+def test_play_overcooked_kitchen_by_clicking(
+    browser: Any, tmp_path: Path, compile_domain: Callable[[str, str, str], tuple[str, str]]
+) -> None:
+    robot_json, _ = compile_domain("overcooked", "problem-small.pddl", "task-compatible.ltl")
     logs = tmp_path / "logs"
     session = build_session(None, None, None, templates_json=str(robot_json), log_dir=str(logs),
                             participant="cook", seed=3, robot_delay=0.05)

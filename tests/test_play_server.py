@@ -20,7 +20,7 @@ import itertools
 import json
 import os
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -379,28 +379,10 @@ def test_generic_and_kitchen_views_are_chosen_from_the_data(tmp_path: Path) -> N
 
 
 # ---------------------------------------------------------------- the real domains
-def _compile(tmp: Path, problem: str, task: str, domain: str) -> tuple[str, str | None]:
-    """Compile a domain of domains/ (both objectives if the task has a human formula)."""
-    root = Path(__file__).resolve().parents[1] / "domains" / domain
-    if not (root / task).exists():
-        pytest.skip(f"domains/{domain}/{task} is not there yet")
-    try:
-        from hrli.driver import compile_files
-
-        out: list[str] = []
-        for objective in ("robot", "human"):
-            r = compile_files(str(root / "domain.pddl"), str(root / problem), str(root / task),
-                              objective=objective)
-            p = tmp / f"{domain}.{objective}.json"
-            p.write_text(r.to_json(), encoding="utf-8")
-            out.append(str(p))
-    except Exception as exc:  # the compiler is being written by others
-        pytest.skip(f"domains/{domain} does not compile yet: {exc}")
-    return out[0], out[1]
-
-
-def test_real_gridworld_robot_moves_are_template_allowed(tmp_path: Path) -> None:
-    robot_json, human_json = _compile(tmp_path, "problem.pddl", "task.ltl", "gridworld")
+def test_real_gridworld_robot_moves_are_template_allowed(
+    compiled_gridworld: tuple[str, str],
+) -> None:
+    robot_json, human_json = compiled_gridworld
     raw = json.loads(Path(robot_json).read_text(encoding="utf-8"))
     pi_r = raw["templates"]["robot"]
     banned = set(pi_r["unsafe"]) | set(pi_r["co_live"])
@@ -428,8 +410,10 @@ def test_real_gridworld_robot_moves_are_template_allowed(tmp_path: Path) -> None
     assert state(g)["progress"]["moves"] == 41
 
 
-def test_real_overcooked_kitchen_view(tmp_path: Path) -> None:
-    robot_json, _ = _compile(tmp_path, "problem-small.pddl", "task-compatible.ltl", "overcooked")
+def test_real_overcooked_kitchen_view(
+    compile_domain: Callable[[str, str, str], tuple[str, str]],
+) -> None:
+    robot_json, _ = compile_domain("overcooked", "problem-small.pddl", "task-compatible.ltl")
     session = build_session(None, None, None, templates_json=robot_json, robot_delay=0.0)
     app = create_app(session, title="overcooked", allowed_hosts=["testserver"])
     client = TestClient(app)

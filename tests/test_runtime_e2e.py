@@ -1,39 +1,22 @@
 """End to end: PDDL + task -> hrli compile (both objectives) -> runtime.
 
-These need the lead's driver (``hrli.driver.compile_files``) and the domain
-files; they skip with a reason until both exist.  The property checked is
+The bundled domains are compiled once per run (``tests/conftest.py``).  The
+property checked is
 the paper's guarantee (Prop. 2 with Section IV-C): when the human heeds the
 feedback, the robot's Büchi task is met again and again.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
-from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, compile_to_file, simulate
-
-ROOT = Path(__file__).resolve().parents[1]
+from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, simulate
 
 
-def _compile(tmp_path: Path, domain: Path, problem: Path, task: Path) -> tuple[str, str]:
-    driver = pytest.importorskip("hrli.driver", reason="hrli.driver (the lead's) not there yet")
-    compile_fn = getattr(driver, "compile_files", None)
-    if compile_fn is None:
-        pytest.skip("hrli.driver.compile_files not there yet")
-    for p in (domain, problem, task):
-        if not p.exists():
-            pytest.skip(f"{p.relative_to(ROOT)} not there yet")
-    inputs = [str(domain), str(problem), str(task)]
-    rf = compile_to_file(compile_fn, inputs, "robot", str(tmp_path / "robot.json"))
-    hf = compile_to_file(compile_fn, inputs, "human", str(tmp_path / "human.json"))
-    return rf, hf
-
-
-def test_gridworld_robot_goal_met_repeatedly(tmp_path: Path) -> None:
-    g = ROOT / "domains" / "gridworld"
-    rf, hf = _compile(tmp_path, g / "domain.pddl", g / "problem.pddl", g / "task.ltl")
+def test_gridworld_robot_goal_met_repeatedly(compiled_gridworld: tuple[str, str]) -> None:
+    rf, hf = compiled_gridworld
     r = simulate(rf, hf, alpha=0.0, seed=1, max_moves=400, comply=1.0)
     goals = [e.step for e in r.events if e.robot_goal]
     assert len(goals) >= 5, r.summary()
@@ -41,18 +24,12 @@ def test_gridworld_robot_goal_met_repeatedly(tmp_path: Path) -> None:
     assert all(e.tier == 1 for e in r.events if e.mover == "robot")  # stays in the region
 
 
-def _overcooked_task(name: str) -> Path:
-    return ROOT / "domains" / "overcooked" / f"task-{name}.ltl"
-
-
 @pytest.mark.parametrize(("scenario", "robot"), [("identical", Recipe("==", 3)),
                                                  ("incompatible", Recipe("==", 3))])
 def test_small_overcooked_robot_recipe_met_repeatedly(
-    tmp_path: Path, scenario: str, robot: Recipe
+    compile_domain: Callable[[str, str, str], tuple[str, str]], scenario: str, robot: Recipe
 ) -> None:
-    oc = ROOT / "domains" / "overcooked"
-    rf, hf = _compile(tmp_path, oc / "domain.pddl", oc / "problem-small.pddl",
-                      _overcooked_task(scenario))
+    rf, hf = compile_domain("overcooked", "problem-small.pddl", f"task-{scenario}.ltl")
     spec = SoupSpec(robot, Recipe("==", 3 if scenario == "identical" else 2))
     r = simulate(rf, hf, alpha=0.0, seed=2, max_moves=600, comply=1.0, soup=spec,
                  stop=SoupsDelivered(10))

@@ -11,9 +11,9 @@ are compared after a canonical form that removes what differs by design:
   are brought to the form {live group H: union of the conditions of H}.
 
 Every template solver of the registry is checked.  A random game on which a
-solver and CoSMo disagree is saved under ``tests/games/regressions/`` with its
-seed before the assertion fails (oink style), and every saved regression is
-re-checked.
+solver and CoSMo disagree is saved under ``tests/data/regressions/`` with its
+seed and CoSMo's answer before the assertion fails (oink style), and every
+saved game is re-checked against its stored answer.
 """
 
 from __future__ import annotations
@@ -27,14 +27,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GAMES, REGRESSIONS, ROOT
 
 from hrli.solver.game import ParityGame, Template, TemplatePair
 from hrli.solver.pgsolver import parse_pgsolver, read_pgsolver, write_pgsolver
 from hrli.solver.registry import SOLVERS
 
-ROOT = Path(__file__).resolve().parents[1]
-CORPUS = ROOT.parent / "shared" / "corpus" / "games"
-REGRESSIONS = Path(__file__).resolve().parent / "games" / "regressions"
+CORPUS = GAMES
 COSMO = shutil.which("cosmo", path=str(ROOT / ".venv" / "bin")) or shutil.which("cosmo")
 
 TEMPLATE_SOLVERS = sorted(k for k, info in SOLVERS.items() if info.kind == "templates")
@@ -219,13 +218,16 @@ def test_corpus_is_present() -> None:
     assert _corpus_games(), "no .pg games in the corpus"
 
 
-def _save_regression(seed: int, n: int, pg_text: str, problems: list[str]) -> Path:
+def _save_regression(
+    family: str, seed: int, n: int, pg_text: str, cosmo_out: str, problems: list[str]
+) -> Path:
     REGRESSIONS.mkdir(parents=True, exist_ok=True)
-    path = REGRESSIONS / f"random_seed{seed}_n{n}.pg"
+    path = REGRESSIONS / f"cosmo_{family}_seed{seed}_n{n}.pg"
+    for suffix, text in ((".cosmo.txt", cosmo_out), (".log", "\n".join(problems) + "\n")):
+        path.with_suffix(suffix).write_text(text)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(pg_text)
-    os.replace(tmp, path)
-    path.with_suffix(".log").write_text("\n".join(problems) + "\n")
+    os.replace(tmp, path)  # the game last: a .pg file always has its answer beside it
     return path
 
 
@@ -239,9 +241,11 @@ def test_random_games_agree_with_cosmo(solver: str) -> None:
     for seed, n in RANDOM_CASES:
         rng = np.random.default_rng(seed)
         text = write_pgsolver(random_game(rng, n))
-        problems = compare(solver, text, run_cosmo(text))
+        answer = run_cosmo(text)
+        problems = compare(solver, text, answer)
         if problems:
-            failures.append(f"seed {seed}: saved {_save_regression(seed, n, text, problems)}")
+            saved = _save_regression("random", seed, n, text, answer, problems)
+            failures.append(f"seed {seed}: saved {saved}")
     assert failures == []
 
 
@@ -256,19 +260,27 @@ def test_sparse_priorities_agree_with_cosmo(solver: str) -> None:
         n = int(rng.integers(3, 25))
         game = random_game(rng, n, max_priority=int(rng.integers(1, 12)))
         text = write_pgsolver(game)
-        problems = compare(solver, text, run_cosmo(text))
+        answer = run_cosmo(text)
+        problems = compare(solver, text, answer)
         if problems:
-            failures.append(f"seed {seed}: saved {_save_regression(seed, n, text, problems)}")
+            saved = _save_regression("sparse", seed, n, text, answer, problems)
+            failures.append(f"seed {seed}: saved {saved}")
     assert failures == []
 
 
-@needs_cosmo
+REGRESSION_GAMES = sorted(REGRESSIONS.glob("cosmo_*.pg"))
+
+
+def test_regression_games_are_there() -> None:
+    assert REGRESSION_GAMES, f"no saved games in {REGRESSIONS}"
+
+
 @pytest.mark.parametrize("solver", TEMPLATE_SOLVERS)
-def test_regressions_agree_with_cosmo(solver: str) -> None:
-    # Every saved failure (none yet, see tests/games/regressions/README.md).
-    for path in sorted(REGRESSIONS.glob("*.pg")):
-        text = path.read_text()
-        assert compare(solver, text, run_cosmo(text)) == [], path.name
+@pytest.mark.parametrize("path", REGRESSION_GAMES, ids=lambda p: p.name)
+def test_regressions_agree_with_cosmo(solver: str, path: Path) -> None:
+    # Each saved game against CoSMo's stored answer (tests/data/regressions/README.md).
+    answer = path.with_suffix(".cosmo.txt").read_text()
+    assert compare(solver, path.read_text(), answer) == [], path.name
 
 
 def test_pgsolver_roundtrip_keeps_ids() -> None:

@@ -10,10 +10,9 @@ state, so the regions are compared there.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import GAMES
 
 from hrli.solver.game import ParityGame
 from hrli.solver.pgsolver import read_pgsolver
@@ -22,7 +21,7 @@ from hrli.solver.registry import SOLVERS
 spot = pytest.importorskip("spot")
 buddy = pytest.importorskip("buddy")
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "games"
+CORPUS = GAMES
 
 
 def spot_robot_region(game: ParityGame) -> np.ndarray:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CORNER
 
 from hrli.errors import GameFormatError
 from hrli.solver.attractor import (
@@ -23,8 +24,6 @@ from hrli.solver.registry import SOLVERS, get_solver
 from hrli.solver.scc import _tarjan, nontrivial, strongly_connected_components
 from hrli.solver.templates import synthesize
 from hrli.solver.zielonka import zielonka
-
-CORNER = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "games" / "corner"
 
 
 def game(owner: list[int], priority: list[int], succ: list[list[int]]) -> ParityGame:

@@ -9,21 +9,18 @@ check can fail: dropping a live group or a co-live edge is caught.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+import verifier_builder as builder
+from conftest import CORNER
 
+from hrli.solver import verifier, verify_load
 from hrli.solver.game import ParityGame, Template, TemplatePair
 from hrli.solver.pgsolver import read_pgsolver
 from hrli.solver.registry import SOLVERS
 
-verifier = pytest.importorskip("hrli.solver.verifier")
-verify_load = pytest.importorskip("hrli.solver.verify_load")
-builder = pytest.importorskip("verifier_builder")
-
-CORNER = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "games" / "corner"
 TEMPLATE_SOLVERS = sorted(k for k, info in SOLVERS.items() if info.kind == "templates")
 
 

@@ -11,20 +11,20 @@ colour.
 from __future__ import annotations
 
 import functools
-from pathlib import Path
 
 import pytest
+from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from paper_fig2 import FIG2, TARGETS
 from task_fixtures import CELLS, gridworld, neighbours
 
 from hrli.compiler.model import TAtom, objects_by_type
+from hrli.compiler.pddl import load_pddl
 from hrli.compiler.task import load_task, parse_task
 from hrli.compiler.task_eval import evaluate
 from hrli.compiler.task_query import expand, propositions
 
-ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "domains" / "gridworld" / "task.ltl"
 
 
@@ -173,8 +173,7 @@ def test_capture_avoiding_expansion(red: set[str], blue: set[str]) -> None:
 
 
 def test_hand_built_gridworld_matches_the_parser() -> None:
-    pddl = pytest.importorskip("hrli.compiler.pddl")
-    domain, problem = pddl.load_pddl(
+    domain, problem = load_pddl(
         str(ROOT / "domains/gridworld/domain.pddl"), str(ROOT / "domains/gridworld/problem.pddl")
     )
     hand_domain, hand_problem = gridworld()

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from conftest import OVERCOOKED, ROOT
 from task_fixtures import gridworld, ma_pddl, shared_schema
 
 from hrli.compiler.model import TRUE, Action, AndEffect, OwnershipRule, TypedName
 from hrli.compiler.ownership import ground_parameters, owner_of
+from hrli.compiler.pddl import load_pddl
 from hrli.compiler.task import parse_task, parse_task_syntax
 from hrli.errors import TaskError
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_whole_schemas() -> None:
@@ -119,12 +117,9 @@ def test_agent_entry_needs_an_agent_domain() -> None:
         )
 
 
-def test_overcooked_patterns_if_present() -> None:
-    pddl = pytest.importorskip("hrli.compiler.pddl")
-    folder = ROOT / "domains" / "overcooked"
-    if not (folder / "domain.pddl").exists():
-        pytest.skip("domains/overcooked is not there")
-    domain, problem = pddl.load_pddl(
+def test_overcooked_patterns() -> None:
+    folder = OVERCOOKED
+    domain, problem = load_pddl(
         str(folder / "domain.pddl"), str(folder / "problem-small.pddl")
     )
     schemas = sorted(a.name for a in domain.actions)
@@ -142,14 +137,11 @@ def test_overcooked_patterns_if_present() -> None:
 
 
 def test_docs_overcooked_example() -> None:
-    pddl = pytest.importorskip("hrli.compiler.pddl")
-    folder = ROOT / "domains" / "overcooked"
-    if not (folder / "domain.pddl").exists():
-        pytest.skip("domains/overcooked is not there")
+    folder = OVERCOOKED
     doc = (ROOT / "docs" / "task-language.md").read_text()
     section = doc[doc.index("## 8. More examples") :]
     example = section.split("```")[1]
-    domain, problem = pddl.load_pddl(
+    domain, problem = load_pddl(
         str(folder / "domain.pddl"), str(folder / "problem-small.pddl")
     )
     task = parse_task(example, "<doc>", domain, problem)

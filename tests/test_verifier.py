@@ -18,15 +18,16 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import GAMES, GRID, REGRESSIONS, ROOT
 from verifier_builder import game_doc, judge, parse_cosmo, template, write
 
+import hrli
 from hrli.errors import LimitExceeded, TemplateFileError
+from hrli.solver import templates
+from hrli.solver.game import ParityGame
 from hrli.solver.verifier import Lasso, VerifyReport, main_verify, verify
 from hrli.solver.verify_load import load_templates, parse_templates
 
-ROOT = Path(__file__).resolve().parents[1]
-CORPUS = ROOT.parent / "shared" / "corpus"
-REGRESSIONS = Path(__file__).resolve().parent / "games" / "regressions"
 COSMO = ROOT / ".venv" / "bin" / "cosmo"
 
 
@@ -627,9 +628,16 @@ def test_random_conditional_groups_agree_with_spot() -> None:
     assert branched[True] >= 3 and branched[False] >= 3, branched
 
 
-def test_saved_regressions_agree_with_spot() -> None:
-    for path in sorted(REGRESSIONS.glob("verifier_*.json")):
-        compare_with_spot(json.loads(path.read_text(encoding="utf-8")), path.stem + "_again")
+SAVED = sorted(REGRESSIONS.glob("verifier_*.json"))
+
+
+def test_saved_regressions_are_there() -> None:
+    assert SAVED, f"no saved verifier cases in {REGRESSIONS}"
+
+
+@pytest.mark.parametrize("path", SAVED, ids=lambda p: p.stem)
+def test_saved_regressions_agree_with_spot(path: Path) -> None:
+    compare_with_spot(json.loads(path.read_text(encoding="utf-8")), path.stem + "_again")
 
 
 # -- CoSMo's templates verify; mutations are rejected exactly when Spot says so ------------------
@@ -706,10 +714,10 @@ def read_pg(path: Path) -> tuple[list[int], list[int], list[tuple[int, int]]]:
 
 def test_cosmo_corpus_output_verifies() -> None:
     """The corpus's rand_7000 game with CoSMo's printed templates passes every check."""
-    pg = CORPUS / "games" / "rand_7000.pg"
-    txt = CORPUS / "games" / "rand_7000.cosmo.txt"
+    pg = GAMES / "rand_7000.pg"
+    txt = GAMES / "rand_7000.cosmo.txt"
     if not pg.exists() or not txt.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
+        pytest.skip(f"corpus not found at {GAMES}")
     owner, prio, edges = read_pg(pg)
     region, tpl, conditions = parse_cosmo(txt.read_text(), edges)
     doc = game_doc(owner, prio, edges, cooperative=region, conditions=conditions)
@@ -767,9 +775,9 @@ def test_corpus_reports_do_not_depend_on_the_scc_path(monkeypatch: pytest.Monkey
     one human live group dropped: identical verdicts and counterexamples."""
     from hrli.solver import verify_graph
 
-    pg, txt = CORPUS / "games" / "grid_8x8.pg", CORPUS / "games" / "grid_8x8.cosmo.txt"
+    pg, txt = GAMES / "grid_8x8.pg", GAMES / "grid_8x8.cosmo.txt"
     if not pg.exists() or not txt.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
+        pytest.skip(f"corpus not found at {GAMES}")
     owner, prio, edges = read_pg(pg)
     region, tpl, conditions = parse_cosmo(txt.read_text(), edges)
     doc = game_doc(owner, prio, edges, cooperative=region, conditions=conditions)
@@ -800,9 +808,6 @@ def test_solver_templates_verify_and_mutants_agree_with_spot() -> None:
     dropping one live group or one co-live edge is rejected whenever Spot's emptiness
     check says the mutant breaks (i) or (ii), and accepted otherwise (a dropped constraint
     may be implied by the others, e.g. a co-live edge that no compliant cycle can use)."""
-    templates = pytest.importorskip("hrli.solver.templates")
-    from hrli.solver.game import ParityGame
-
     rejected = kept = 0
     for seed in range(80):
         rnd = random.Random(20_000 + seed)
@@ -859,12 +864,7 @@ def test_compiled_gridworld_verifies_and_needs_the_human_live_group(objective: s
     too weak: a robot following Π_r can be stalled forever by a human who takes no unsafe
     edge (the cooperative region is the whole game, so the human has none), and check (ii)
     must find that losing compliant play."""
-    pytest.importorskip("hrli.driver")
-    import hrli
-
-    base = ROOT / "domains" / "gridworld"
-    if not (base / "task.ltl").exists():
-        pytest.skip("gridworld domain not found")
+    base = GRID
     result = hrli.compile(
         str(base / "domain.pddl"),
         str(base / "problem.pddl"),
@@ -914,9 +914,6 @@ def test_larger_random_games_agree_with_spot() -> None:
     run on big components; regions from networkx, verdicts from Spot.  Even seeds use
     random templates, odd seeds hrli's own templates with one live group dropped (when
     there is one), so that both verdicts of (ii) occur on large components."""
-    templates = pytest.importorskip("hrli.solver.templates")
-    from hrli.solver.game import ParityGame
-
     verdicts: dict[tuple[bool, bool], int] = {}
     for seed in range(24):
         rnd = random.Random(30_000 + seed)
