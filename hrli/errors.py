@@ -32,6 +32,22 @@ class SourcePos:
         return f"{self.file}:{self.line}:{self.column}"
 
 
+def byte_position(path: str, data: bytes, offset: int) -> tuple[SourcePos, str]:
+    """Line and column (counted in characters) of byte ``offset`` of ``data``,
+    and the text of that line, for errors found in undecoded bytes."""
+    line_start = data.rfind(b"\n", 0, offset) + 1
+    line_end = data.find(b"\n", offset)
+    column = len(data[line_start:offset].decode("utf-8", errors="replace")) + 1
+    shown = data[line_start : line_end if line_end >= 0 else len(data)]
+    pos = SourcePos(path, data.count(b"\n", 0, offset) + 1, column)
+    return pos, shown.decode("utf-8", errors="replace")
+
+
+def utf8_message(data: bytes, exc: UnicodeDecodeError) -> str:
+    """What is wrong with bytes that are not UTF-8, for an error message."""
+    return f"not UTF-8 text: byte 0x{data[exc.start]:02x} ({exc.reason})"
+
+
 class HrliError(Exception):
     """Base class of every user-facing error (exit code 2)."""
 
@@ -78,12 +94,29 @@ class SourceError(HrliError):
         where = f"{self.pos}: " if self.pos is not None else ""
         out = [f"{where}{self.kind}: {self.message}"]
         if self.pos is not None and self.source_line is not None:
-            text = self.source_line.rstrip("\n").expandtabs(1)
+            text, caret = _excerpt(self.source_line.rstrip("\n").expandtabs(1), self.pos.column)
             out.append(f"  {text}")
-            out.append("  " + " " * max(self.pos.column - 1, 0) + "^")
+            out.append("  " + " " * caret + "^")
         if self.hint:
             out.append(f"  hint: {self.hint}")
         return "\n".join(out)
+
+
+#: Longest source line an error message quotes whole; longer lines (a
+#: generated file, a 100 KB name) are cut to a window around the column.
+_EXCERPT = 120
+
+
+def _excerpt(text: str, column: int) -> tuple[str, int]:
+    """The part of ``text`` to show and the caret's offset in it."""
+    caret = max(column - 1, 0)
+    if len(text) <= _EXCERPT:
+        return text, caret
+    start = max(0, min(caret - _EXCERPT // 2, len(text) - _EXCERPT))
+    window = text[start : start + _EXCERPT]
+    prefix = "..." if start else ""
+    suffix = "..." if start + _EXCERPT < len(text) else ""
+    return prefix + window + suffix, caret - start + len(prefix)
 
 
 def _read_line(path: str, line: int) -> str | None:

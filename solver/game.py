@@ -121,6 +121,34 @@ class ParityGame:
         return cls(own, pri, offsets, tgt, initial, id_arr, names, src)
 
 
+def priority_ranks(priority: npt.ArrayLike) -> IntArray:
+    """Renumber priorities onto small integers, keeping their order and parity.
+
+    A parity game's winner, and every step of the template construction,
+    depend on priorities only through comparisons and parities, so the map
+    ``p ↦ rank`` (strictly increasing, ``rank ≡ p mod 2``) changes nothing but
+    the cost of loops over priority values: ranks stay below ``2n + 2``
+    however large the numbers in a file are.  Priorities 0 and 1 keep their
+    value and the smallest rank is otherwise at least 2, so that recolouring a
+    vertex to 0 (as :func:`hrli.solver.templates.template_constraints` does)
+    still gives a priority below every rank.
+    """
+    pri = np.asarray(priority, dtype=np.int64)
+    if pri.size == 0:
+        return pri.copy()
+    values, inverse = np.unique(pri, return_inverse=True)
+    parity = values % 2
+    first = int(values[0]) if values[0] < 2 else 2 + int(parity[0])
+    # The next rank is the next integer of the right parity: +1 on a parity
+    # change, +2 between two distinct priorities of the same parity.
+    steps = np.where(parity[1:] != parity[:-1], 1, 2)
+    ranks = np.empty(values.size, dtype=np.int64)
+    ranks[0] = first
+    np.cumsum(steps, out=ranks[1:])
+    ranks[1:] += first
+    return ranks[inverse.reshape(-1)]
+
+
 @dataclass(frozen=True)
 class LiveGroup:
     """A conditional live group: ``condition`` indexes the shared condition sets."""

@@ -33,6 +33,15 @@ Decisions, written once here:
   for the owner, as in the finite-play convention.
 * The ``parity`` header's number is the largest id by pgsolver's convention;
   it is checked to be a number and otherwise ignored.
+* Vertex ids and priorities are stored as 64-bit integers and written back
+  unchanged, so a number of 2^63 or more is refused with its position,
+  never clamped (an even priority clamped to 2^63 − 1 would turn odd).
+  Only the order and parity of priorities matter, so any game can be
+  renumbered below that bound; the solver itself works on ranks
+  (:func:`hrli.solver.game.priority_ranks`), so large values cost nothing.
+* A file that starts with ``HOA:`` is a HOA automaton, not a pgsolver game,
+  and is refused as such (Spot would read either format; hrli never guesses
+  after the user named one).
 """
 
 from __future__ import annotations
@@ -44,10 +53,16 @@ from typing import Literal
 
 import numpy as np
 
-from hrli.errors import GameFormatError, SourcePos
+from hrli.errors import GameFormatError, SourcePos, byte_position, utf8_message
 from hrli.solver.game import ParityGame
 
 DeadEnd = Literal["error", "loop-lose"]
+
+#: Ids and priorities must fit the int64 arrays they are stored in.
+MAX_NUMBER = (1 << 63) - 1
+#: Numbers with more digits than this may not fit int64: the fast reader
+#: leaves them to the exact one, which checks and reports them.
+_SAFE_DIGITS = 18
 
 _TOKEN = re.compile(
     r"""(?P<ws>[ \t\r\f\v]+)
@@ -113,9 +128,27 @@ class _Reader:
     def expect_int(self, what: str) -> tuple[int, _Tok]:
         tok = self.next()
         if tok.kind != "int":
-            found = "end of file" if tok.kind == "eof" else repr(tok.text)
+            found = "end of file" if tok.kind == "eof" else _shorten(repr(tok.text))
             raise self.error(f"expected {what}, found {found}", tok)
+        digits = tok.text.lstrip("-").lstrip("0")
+        if len(digits) > _SAFE_DIGITS + 1:
+            # Beyond any id or priority (and beyond what int() converts
+            # quickly): a stand-in that is too large; messages quote the token.
+            return (MAX_NUMBER + 1) * (-1 if tok.text.startswith("-") else 1), tok
         return int(tok.text), tok
+
+    def expect_bounded(self, what: str) -> tuple[int, _Tok]:
+        """An id or priority: it must fit the int64 arrays it is stored in."""
+        value, tok = self.expect_int(what)
+        if value > MAX_NUMBER:
+            raise self.error(
+                f"{what} is larger than hrli's limit of 2^63 - 1 = {MAX_NUMBER} "
+                f"({len(tok.text):,} digits)",
+                tok,
+                hint="only the order and parity of priorities matter: renumber them "
+                "(0, 1, 2, ... keeping parity)",
+            )
+        return value, tok
 
     def expect_semicolon(self, after: str) -> None:
         tok = self.next()
@@ -124,7 +157,16 @@ class _Reader:
             hint = None
             if tok.kind == "int" and after == "successor list":
                 hint = "successors are separated by commas: write 1,0 (or 1, 0), not 1 0"
-            raise self.error(f"expected ';' after the {after}, found {found}", tok, hint)
+            raise self.error(f"expected ';' after the {after}, found {_shorten(found)}", tok, hint)
+
+
+def _shorten(text: str, limit: int = 60) -> str:
+    """A token quoted in a message: a 100,000-digit number is cut, not printed."""
+    return (
+        text
+        if len(text) <= limit
+        else f"{text[: limit - 5]}...{text[-3:]} ({len(text):,} characters)"
+    )
 
 
 @dataclass
@@ -165,7 +207,7 @@ def _parse_fast(data: bytes) -> ParityGame | None:
     starts = np.flatnonzero(edge == 1)
     ends = np.flatnonzero(edge == -1)  # one past the last digit
     del edge
-    if starts.size < 4:
+    if starts.size < 4 or int((ends - starts).max()) > _SAFE_DIGITS:
         return None
     # Separators counted by binary search in their (sorted) positions: the
     # number of commas before byte x is searchsorted(comma_at, x).  Arrays
@@ -259,6 +301,15 @@ def parse_pgsolver(
     fast = _parse_fast(data) if data else None
     if fast is not None:
         return fast
+    head = text.lstrip()
+    if head.startswith("HOA:"):
+        skipped = text[: len(text) - len(head)]
+        raise GameFormatError(
+            "this is a HOA automaton, not a pgsolver game",
+            SourcePos(filename, skipped.count("\n") + 1, len(skipped) - skipped.rfind("\n")),
+            source_line=head.split("\n", 1)[0],
+            hint="read it with --format hoa (or --format auto)",
+        )
     r = _Reader(text, filename)
     vertices: list[_Vertex] = []
     seen: dict[int, _Tok] = {}
@@ -283,21 +334,25 @@ def parse_pgsolver(
             r.expect_semicolon("'start' statement")
             continue
         if tok.kind == "word":
-            raise r.error(f"unknown statement {tok.text!r}", tok, "expected a vertex line")
-        vid, vtok = r.expect_int("a vertex id")
+            raise r.error(
+                f"unknown statement {_shorten(repr(tok.text))}", tok, "expected a vertex line"
+            )
+        vid, vtok = r.expect_bounded("a vertex id")
         if vid < 0:
             raise r.error("vertex ids must be non-negative", vtok)
         if vid in seen:
             prev = seen[vid]
-            raise r.error(f"vertex {vid} is defined twice (first at line {prev.line})", vtok)
+            raise r.error(
+                f"vertex {_shorten(str(vid))} is defined twice (first at line {prev.line})", vtok
+            )
         seen[vid] = vtok
-        priority, ptok = r.expect_int(f"the priority of vertex {vid}")
+        priority, ptok = r.expect_bounded(f"the priority of vertex {vid}")
         if priority < 0:
             raise r.error("priorities must be non-negative", ptok)
         owner, otok = r.expect_int(f"the owner (0 or 1) of vertex {vid}")
         if owner not in (0, 1):
             raise r.error(
-                f"owner must be 0 (robot, even) or 1 (human, odd), not {owner}", otok
+                f"owner must be 0 (robot, even) or 1 (human, odd), not {_shorten(otok.text)}", otok
             )
         succ: list[tuple[int, _Tok]] = []
         if r.peek().kind == "int":
@@ -338,13 +393,15 @@ def parse_pgsolver(
             continue
         for sid, stok in v.succ:
             if sid not in index:
-                raise r.error(f"successor {sid} of vertex {v.vid} is not defined", stok)
+                raise r.error(
+                    f"successor {_shorten(stok.text)} of vertex {v.vid} is not defined", stok
+                )
             sources.append(i)
             targets.append(index[sid])
     if start is not None:
         sid, stok = start
         if sid not in index:
-            raise r.error(f"start vertex {sid} is not defined", stok)
+            raise r.error(f"start vertex {_shorten(stok.text)} is not defined", stok)
         initial = index[sid]
     else:
         initial = index.get(0, 0)
@@ -360,13 +417,18 @@ def parse_pgsolver(
     )
 
 
+#: Largest pgsolver file read (the fast reader needs a few bytes per byte).
+MAX_PGSOLVER_BYTES = 4 << 30
+
+
 def read_pgsolver(path: str | Path, dead_end: DeadEnd = "error") -> ParityGame:
-    """Read a pgsolver file (see :func:`parse_pgsolver`)."""
+    """Read a pgsolver file (see :func:`parse_pgsolver`): a regular file of at
+    most :data:`MAX_PGSOLVER_BYTES`, in UTF-8 (non-UTF-8 bytes are reported
+    with their line and column)."""
+    from hrli.fileio import read_regular
+
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise GameFormatError(f"cannot read {p}: {exc.strerror}") from None
+    data = read_regular(p, limit=MAX_PGSOLVER_BYTES, what="game file")
     if dead_end in ("error", "loop-lose"):
         fast = _parse_fast(data)
         if fast is not None:
@@ -374,7 +436,8 @@ def read_pgsolver(path: str | Path, dead_end: DeadEnd = "error") -> ParityGame:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise GameFormatError(f"{p}: not UTF-8 text ({exc.reason})") from None
+        pos, line = byte_position(str(p), data, exc.start)
+        raise GameFormatError(utf8_message(data, exc), pos, source_line=line) from None
     return parse_pgsolver(text, str(p), dead_end)
 
 

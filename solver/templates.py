@@ -66,6 +66,7 @@ from hrli.solver.game import (
     ParityGame,
     Template,
     TemplatePair,
+    priority_ranks,
 )
 from hrli.solver.zielonka import zielonka
 
@@ -222,10 +223,15 @@ def synthesize(game: ParityGame) -> TemplatePair:
     """The template pair of Prop. 2 for ``game``: cooperative region, robot's
     zero-sum region (Zielonka) and the templates Π_r (robot) and Π_h (human)."""
     check_total(game)
-    arena = Arena(game)
-    cooperative, found = template_constraints(game, arena)
-    robot, human, conditions = build_templates(game, arena, cooperative, found)
-    robot_wins, _ = zielonka(game, arena)
+    # Only the order and parity of priorities matter; on ranks the cost no
+    # longer grows with the priority values of the input.
+    ranked = ParityGame(
+        game.owner, priority_ranks(game.priority), game.offsets, game.targets, game.initial
+    )
+    arena = Arena(ranked)
+    cooperative, found = template_constraints(ranked, arena)
+    robot, human, conditions = build_templates(ranked, arena, cooperative, found)
+    robot_wins, _ = zielonka(ranked, arena)
     return TemplatePair(
         cooperative=cooperative,
         robot_wins=robot_wins,
