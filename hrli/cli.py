@@ -29,7 +29,8 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         "files",
         nargs="+",
         metavar="FILE",
-        help="domain.pddl and problem.pddl (or one file with both), then task.ltl",
+        help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
+        "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
     p.add_argument(
         "-o",
@@ -216,7 +217,25 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("every-skip", "repeat-skip"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
+    p.add_argument(
+        "--domains",
+        metavar="DIR",
+        help="read the scenario files from DIR, a copy made with 'hrli examples DIR' "
+        "(default: the bundled domains)",
+    )
     p.set_defaults(run=cmd_experiment)
+
+    p = sub.add_parser(
+        "examples",
+        help="copy the bundled domains into a directory, for editing",
+        description="Copy every bundled domain (PDDL domain, problems, tasks) into "
+        "DIR/<name>/. The copy is used like the original: 'hrli compile DIR/gridworld'.",
+    )
+    p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
+    p.add_argument("--list", action="store_true", help="list the bundled names instead")
+    p.add_argument("--force", action="store_true", help="overwrite files that differ")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(run=cmd_examples)
     return parser
 
 
@@ -253,6 +272,8 @@ def _say(args: argparse.Namespace, text: str) -> None:
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
+    stem = _name_stem(args.files)
+    args.files = _inputs(args.files)
     pddl, task_path = split_inputs(tuple(args.files))
     if args.check:
         return _check(pddl, task_path)
@@ -274,7 +295,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     )
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
-    out = args.output or (Path(task_path).stem + ".templates.json")
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
     if out == "-":
         sys.stdout.write(text)
     else:
@@ -395,7 +416,7 @@ def _looks_like_hoa(path: str) -> bool:
 def cmd_dump(args: argparse.Namespace) -> int:
     from hrli.dump import dump
 
-    return dump(tuple(args.files), args.until, sys.stdout, args.sample)
+    return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -407,13 +428,52 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from hrli.runtime.simulate import main_simulate
 
+    args.files = _inputs(args.files)
     return int(main_simulate(args) or 0)
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
+    args.root = args.domains or str(root())
     return main_experiment_cli(args)
+
+
+def _name_stem(files: Sequence[str]) -> str | None:
+    """``overcooked-compatible`` for ``overcooked:compatible``: the default output's name."""
+    from hrli.domains import is_name
+
+    for arg in files:
+        if is_name(arg):
+            return arg.replace(":", "-").replace("@", "-")
+        if Path(arg).is_dir():
+            return Path(arg).resolve().name
+    return None
+
+
+def _inputs(files: Sequence[str]) -> list[str]:
+    """Input arguments with bundled domain names (and domain directories) expanded."""
+    from hrli.domains import expand_inputs
+
+    return expand_inputs(files)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    from hrli.domains import bundled, copy_examples
+
+    if args.list:
+        for name, domain in bundled().items():
+            tasks = ", ".join(f"{name}:{t}" if t else name for t in sorted(domain.tasks))
+            problems = ", ".join(f"@{p}" for p in sorted(domain.problems) if p)
+            more = f"; problems {problems}" if problems else ""
+            print(f"{name}: tasks {tasks or '(none)'}{more}")
+        return EXIT_OK
+    if args.dir is None:
+        raise HrliError("hrli examples needs a target directory (or --list)")
+    written = copy_examples(args.dir, force=args.force)
+    _say(args, f"hrli: copied {len(written)} files into {args.dir}")
+    return EXIT_OK
 
 
 def _alphas(text: str) -> list[float]:
@@ -439,7 +499,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.files:
         from hrli.driver import split_inputs
 
-        pddl, task = split_inputs(tuple(args.files))
+        pddl, task = split_inputs(tuple(_inputs(args.files)))
         if task is None:
             raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
         domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)

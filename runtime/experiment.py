@@ -60,7 +60,9 @@ MAX_WORKERS = 2  # the machine is shared: never more than two processes
 class Scenario:
     """One row of an experiment: the PDDL files and how to read its outcomes.
 
-    Paths are relative to the repository root.  ``soup`` set: the metrics
+    Paths are relative to the directory of the domains (the bundled ones,
+    package ``hrli.domains``, or a copy made with ``hrli examples``), which
+    the caller passes as ``root``.  ``soup`` set: the metrics
     are % of delivered soups meeting each recipe and runs stop after
     ``soups`` deliveries; ``soup`` None: the metrics are the % of moves that
     reach a goal of each task (``robot_goal``/``human_goal``).
@@ -76,12 +78,12 @@ class Scenario:
     description: str = ""
 
 
-_OC = "domains/overcooked"
+_OC = "overcooked"
 _SHOW = {"==": "=", ">=": ">=", "<=": "<="}
 
 
 def _overcooked(name: str, robot: Recipe, human: Recipe) -> Scenario:
-    """One Table I scenario: ``domains/overcooked/task-<name>.ltl`` on the cramped room."""
+    """One Table I scenario: ``overcooked/task-<name>.ltl`` on the cramped room."""
     return Scenario(
         name,
         f"{_OC}/domain.pddl",
@@ -97,9 +99,9 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
     "gridworld": (
         Scenario(
             "gridworld",
-            "domains/gridworld/domain.pddl",
-            "domains/gridworld/problem.pddl",
-            "domains/gridworld/task.ltl",
+            "gridworld/domain.pddl",
+            "gridworld/problem.pddl",
+            "gridworld/task.ltl",
             description="robot G F (adj & major), human G F diag (paper, Example 3)",
         ),
     ),
@@ -112,8 +114,18 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
 }
 
 
-def repo_root() -> Path:
-    return Path(__file__).resolve().parents[1]
+def scenario_for_task(task: str | os.PathLike[str]) -> Scenario | None:
+    """The scenario whose task file ``task`` is, wherever the domains live.
+
+    Matched on the domain directory and file name (``overcooked/task-compatible.ltl``),
+    so the bundled files and a copy made with ``hrli examples`` are both recognised.
+    """
+    tail = Path(os.path.realpath(task)).parts[-2:]
+    for scenarios in EXPERIMENTS.values():
+        for scen in scenarios:
+            if Path(scen.task).parts[-2:] == tail:
+                return scen
+    return None
 
 
 # ------------------------------------------------------------------ jobs
@@ -390,7 +402,8 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
     """``hrli experiment NAME --out DIR --runs N --max-moves M --workers W`` (a Namespace).
 
     Optional attributes: ``alphas``, ``seed``, ``window``, ``comply``,
-    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``.  PDDL is
+    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``, ``root``
+    (the directory of the domains; the CLI passes the bundled one).  PDDL is
     compiled with ``hrli.driver.compile_files`` unless ``compile_fn`` is given.
     """
     kwargs: dict[str, Any] = {}
@@ -407,6 +420,7 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
         "scenarios",
         "soups",
         "live_rule",
+        "root",
     ):
         value = getattr(ns, key, None)
         if value is not None:
@@ -474,7 +488,7 @@ def main_experiment(
         raise HrliError("every alpha must lie in [0, 1]")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    base = Path(root) if root is not None else repo_root()
+    base = Path(root) if root is not None else None
     if log is None:
         log = sys.stderr
 
@@ -486,6 +500,10 @@ def main_experiment(
         if compile_fn is None:
             raise HrliError(
                 f"scenario {scen.name!r} has no compiled files and no compile function was given"
+            )
+        if base is None:
+            raise HrliError(
+                f"scenario {scen.name!r}: to compile it, give root, the directory of the domains"
             )
         paths = []
         for objective in ("robot", "human"):

@@ -21,6 +21,7 @@ MAPPING = {
     "compiler": "compiler",
     "solver": "solver",
     "runtime": "runtime",
+    "domains": "domains",
 }
 
 

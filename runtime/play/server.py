@@ -51,16 +51,10 @@ def soup_spec_for(task: str | None) -> SoupSpec | None:
     """The recipes of a known Overcooked scenario (hrli.runtime.experiment), by task file."""
     if task is None:
         return None
-    try:
-        from hrli.runtime.experiment import EXPERIMENTS, repo_root
-    except ImportError:
-        return None
-    here = os.path.realpath(task)
-    for scenarios in EXPERIMENTS.values():
-        for scen in scenarios:
-            if scen.soup is not None and os.path.realpath(repo_root() / scen.task) == here:
-                return scen.soup
-    return None
+    from hrli.runtime.experiment import scenario_for_task
+
+    scen = scenario_for_task(task)
+    return scen.soup if scen is not None else None
 
 
 def build_session(
