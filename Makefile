@@ -31,7 +31,7 @@ browser:
 	fi
 
 lint: $(STAMP)
-	$(BIN)/ruff check hrli compiler solver runtime grammars domains tests bench
+	$(BIN)/ruff check hrli compiler solver runtime grammars domains envs tests bench
 	$(BIN)/python tools/typecheck.py
 
 bench: $(STAMP)

@@ -195,7 +195,7 @@ def read_layout(source: str | os.PathLike[str], *, text: str | None = None) -> L
                           at(body.lineno, body.col_offset + 1), source_line=src(body.lineno))
     values: dict[str, Any] = {}
     nodes: dict[str, ast.expr] = {}
-    for key_node, value_node in zip(body.keys, body.values):
+    for key_node, value_node in zip(body.keys, body.values, strict=True):
         if not (isinstance(key_node, ast.Constant) and isinstance(key_node.value, str)):
             node = key_node if key_node is not None else value_node
             raise LayoutError("every key of a layout must be a string",
@@ -228,7 +228,8 @@ def read_layout(source: str | os.PathLike[str], *, text: str | None = None) -> L
         raise LayoutError("the layout has no 'grid'", at(1, 1), source_line=src(1))
     grid = values["grid"]
     if not isinstance(grid, str):
-        raise LayoutError("'grid' must be a string", key_pos("grid"), source_line=src(nodes["grid"].lineno))
+        raise LayoutError("'grid' must be a string", key_pos("grid"),
+                          source_line=src(nodes["grid"].lineno))
     size = values.get("max_num_ingredients", values.get("num_items_for_soup", POT_CAPACITY))
     if size != POT_CAPACITY:
         key = "max_num_ingredients" if "max_num_ingredients" in values else "num_items_for_soup"
@@ -410,7 +411,7 @@ def _distances(layout: Layout, sources: Iterable[Cell]) -> dict[Cell, int]:
 
 
 def station_ranking(layout: Layout, kind: str) -> list[Cell]:
-    """Stations of one kind that a cook can reach, best first: the order in which the model keeps them.
+    """Stations of one kind that a cook can reach, best first (the order the model keeps them).
 
     A station that joins floor regions the cooks cannot otherwise cross
     (forced_coordination's middle counters) comes first, since without one
@@ -435,7 +436,7 @@ def station_ranking(layout: Layout, kind: str) -> list[Cell]:
 
 
 def counter_ranking(layout: Layout) -> list[Cell]:
-    """The counters a cook can reach, in the order the model keeps them (:func:`station_ranking`)."""
+    """The counters a cook can reach, in the order the model keeps them (see station_ranking)."""
     return station_ranking(layout, "counter")
 
 
@@ -651,7 +652,8 @@ def problem_text(m: Model) -> str:
             out.append(f"    (next-to {names[c]} {m.station_name(kind, xy)})")
     out += [
         f"    ; onion counts: a pot holds at most {POT_CAPACITY}",
-        "    (first-num o1) " + " ".join(f"(succ o{k} o{k + 1})" for k in sizes if k < POT_CAPACITY),
+        "    (first-num o1) "
+        + " ".join(f"(succ o{k} o{k + 1})" for k in sizes if k < POT_CAPACITY),
         "    " + " ".join(f"(soup-size soup{k} o{k})" for k in sizes),
         "    ; dynamic state",
     ]
@@ -729,7 +731,7 @@ def bundled_layout(name: str) -> Layout:
 def layout_from(arg: str | os.PathLike[str]) -> Layout:
     """A bundled layout's name or a ``.layout`` file's path."""
     text = os.fspath(arg)
-    if os.path.exists(text) or text.endswith(".layout"):
+    if os.path.isfile(text) or text.endswith(".layout"):
         return read_layout(text)
     return bundled_layout(text)
 

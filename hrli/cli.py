@@ -233,7 +233,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="read the scenario files from DIR, a copy made with 'hrli examples DIR' "
         "(default: the bundled domains)",
     )
+    p.add_argument(
+        "--layout",
+        metavar="LAYOUT",
+        help="overcooked: play the scenarios on this Overcooked-AI layout (a bundled name or "
+        "a .layout file) in Overcooked-AI's simulator (docs/overcooked-ai.md)",
+    )
     p.set_defaults(run=cmd_experiment)
+
+    from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
+
+    add_overcooked_parsers(sub)
 
     p = sub.add_parser(
         "examples",
@@ -440,6 +450,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_experiment(args: argparse.Namespace) -> int:
     from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
+
+    if args.layout is not None:
+        from hrli.overcooked_cli import cmd_experiment_layout
+
+        return cmd_experiment_layout(args)
 
     args.root = args.domains or str(root())
     return main_experiment_cli(args)

@@ -31,7 +31,7 @@ import math
 import os
 import random
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -252,14 +252,19 @@ def _run_job(job: Job) -> RunRow:
         human_progress=job.human_progress,
         live_rule=job.live_rule,
     )
+    return run_row(job, result)
+
+
+def run_row(job: Job, result: RunResult) -> RunRow:
+    """What a worker sends back for one run: its summary and sampled time series."""
     return RunRow(
-        scen.name,
+        job.scenario.name,
         job.variant,
         job.alpha,
         job.run,
         job.seed,
         result.summary(),
-        _series(result, scen, job.max_moves, job.stride),
+        _series(result, job.scenario, job.max_moves, job.stride),
     )
 
 
@@ -454,6 +459,7 @@ def main_experiment(
     root: str | os.PathLike[str] | None = None,
     table: Mapping[str, Sequence[Scenario]] | None = None,
     log: IO[str] | None = None,
+    runner: Callable[[Job], RunRow] | None = None,
 ) -> ExperimentResult:
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
@@ -465,7 +471,10 @@ def main_experiment(
     returns the exit code).
     ``progress``/``human_progress`` set the optional bias of robot and
     human towards their own live-group edges (0, the default, is the
-    paper's uniform choice; see docs/runtime.md).
+    paper's uniform choice; see docs/runtime.md).  ``runner`` plays one
+    run (a picklable function of a :class:`Job`; default: the turn-based
+    simulation, hrli.runtime.simulate); the Overcooked-AI bridge passes one
+    that plays the run in Overcooked-AI's simulator.
     """
     if isinstance(name, argparse.Namespace):
         # The CLI hands its Namespace over; see main_experiment_cli.
@@ -548,19 +557,19 @@ def main_experiment(
                         )
                     )
     print(f"{name}: {len(jobs)} runs on {min(workers, MAX_WORKERS)} worker(s)", file=log)
-    rows = _execute(jobs, workers)
+    rows = _execute(jobs, workers, runner or _run_job)
     written = write_outputs(name, chosen, rows, out, figures=figures)
     for key, path in sorted(written.items()):
         print(f"wrote {key}: {path}", file=log)
     return ExperimentResult(out, rows, written)
 
 
-def _execute(jobs: list[Job], workers: int) -> list[RunRow]:
+def _execute(jobs: list[Job], workers: int, runner: Callable[[Job], RunRow]) -> list[RunRow]:
     workers = max(1, min(workers, MAX_WORKERS))
     if workers == 1 or len(jobs) < 2:
-        return [_run_job(j) for j in jobs]
+        return [runner(j) for j in jobs]
     # Jobs are ordered by scenario, so with contiguous chunks each worker loads
     # a scenario's two files once (hrli.runtime.simulate caches them by path).
     chunk = max(1, len(jobs) // (workers * 8))
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run_job, jobs, chunksize=chunk))
+        return list(pool.map(runner, jobs, chunksize=chunk))

@@ -22,6 +22,7 @@ MAPPING = {
     "solver": "solver",
     "runtime": "runtime",
     "domains": "domains",
+    "envs": "envs",
 }
 
 
