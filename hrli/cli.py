@@ -185,10 +185,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot-delay", type=float, default=0.6, metavar="SECONDS")
     p.set_defaults(run=cmd_play)
 
-    p = sub.add_parser("replay", help="re-run a logged session and check it replays faithfully")
-    p.add_argument("log", metavar="LOG")
-    p.add_argument("--templates", metavar="JSON")
-    p.add_argument("--plot", metavar="PNG")
+    p = sub.add_parser(
+        "replay",
+        help="re-run a logged session and check it replays faithfully",
+        description="Recompute every field of a log written by simulate --log, experiment "
+        "--events or play, with a fresh controller, and report every disagreement (exit 1). "
+        "The summary printed is the recomputed one.",
+    )
+    p.add_argument("log", metavar="LOG", help="an hrli-events log (JSON lines)")
+    p.add_argument(
+        "--templates",
+        metavar="JSON",
+        help="the robot's templates file (default: the one the log names, beside the log; "
+        "its SHA-256 must match the log's)",
+    )
+    p.add_argument(
+        "--human-templates",
+        metavar="JSON",
+        help="the human's templates file, to check the human's goal (default: as the log names)",
+    )
+    p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
     p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
@@ -531,9 +547,16 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hrli.runtime.play import main_replay
+    from hrli.runtime.replay import main_replay
 
-    return int(main_replay(args.log, templates=args.templates, plot=args.plot))
+    return int(
+        main_replay(
+            args.log,
+            templates=args.templates,
+            human_templates=args.human_templates,
+            plot=args.plot,
+        )
+    )
 
 
 # ---------------------------------------------------------------------------

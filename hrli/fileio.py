@@ -80,6 +80,16 @@ def _classify(path: str) -> tuple[str, str, int | None]:
     raise HrliError(f"cannot write {path}: it is {what}")
 
 
+def output_kind(path: str | os.PathLike[str]) -> str:
+    """What an output path names: ``stdout`` (``-``), ``stream`` (a device or FIFO),
+    ``file`` (an existing regular file, through links) or ``new``.
+
+    Raises :class:`HrliError` for a path that cannot be an output (a directory).
+    """
+    p = os.fspath(path)
+    return "stdout" if p == "-" else _classify(p)[0]
+
+
 class OutputFile:
     """A file being written; it replaces its target only on :meth:`commit`.
 

@@ -1,26 +1,30 @@
 """Structured events: one JSON line per step, written atomically and replayable.
 
 A log file (``hrli-events``, version 1) is JSON Lines: the first line is the
-run header (``"kind": "run"``: files, seed, α, options), then one line per
-move (``"kind": "step"``), keys sorted.  :func:`read_events` reads the steps
-back as :class:`StepEvent` objects equal to the ones written, and
-:func:`replay` re-tracks a log on a templates file to check that every logged
-action is a move of the game (docs/runtime.md, "Events").
+run header (``"kind": "run"``: the templates files by name and SHA-256, seed,
+α, options, the goal and soup readings), then one line per move (``"kind":
+"step"``), keys sorted.  :func:`read_events` reads the steps back as
+:class:`StepEvent` objects equal to the ones written; :mod:`hrli.runtime.replay`
+recomputes and checks every field (docs/runtime.md, "Events").
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hrli.errors import HrliError
-from hrli.fileio import OutputFile
+from hrli.fileio import OutputFile, output_kind, read_regular, write_bytes_atomic
+from hrli.runtime.readings import SoupSpec
 from hrli.runtime.templates import Templates
-from hrli.runtime.tracker import Tracker
+
+if TYPE_CHECKING:
+    from hrli.runtime.controller import Move
 
 EVENTS_FORMAT = "hrli-events"
 EVENTS_VERSION = 1
@@ -84,6 +88,59 @@ class StepEvent:
         return out
 
     @classmethod
+    def from_move(
+        cls,
+        templates: Templates,
+        move: Move,
+        *,
+        robot_goal: bool = False,
+        human_goal: bool = False,
+        soup: SoupSpec | None = None,
+        atoms: bool = False,
+    ) -> StepEvent:
+        """The log record of one :class:`~hrli.runtime.controller.Move` of a controller.
+
+        The one place where a move becomes an event, for every writer
+        (``simulate``, ``play``, ``experiment --events``) and for the replay
+        that re-checks them.  ``robot_goal``/``human_goal`` are the goal
+        readings of the reached vertex, ``soup`` the domain's soup reading (its
+        ``read(atoms)`` gives the onions of a soup delivered by the move, and
+        ``robot``/``human`` the recipes), ``atoms`` whether to record the
+        reached state's atoms.
+        """
+        fb = move.feedback.record if move.feedback is not None else None
+        g2 = move.next_state
+        reached = templates.atoms(g2) if g2 is not None else ()
+        onions = soup.read(reached) if soup is not None else None
+        return cls(
+            step=move.step,
+            mover=move.player,
+            vertex=int(templates.vertex_id[move.vertex]),
+            state=move.state,
+            action=templates.action[move.edge],
+            edge=move.edge,
+            next_state=g2,
+            alpha=move.alpha,
+            frequency=round(move.frequency, 6),
+            feedback_on=move.feedback_on,
+            feedback=tuple(fb.messages) if fb is not None else (),
+            requested=tuple(fb.requested) if fb is not None else (),
+            prohibited=tuple(fb.prohibited) if fb is not None else (),
+            unsafe=tuple(fb.unsafe) if fb is not None else (),
+            complied=move.complied,
+            violations=tuple(v.to_json() for v in move.violations),
+            tier=move.tier,
+            robot_goal=robot_goal,
+            human_goal=human_goal,
+            soup=onions,
+            soup_robot=soup.robot.accepts(onions) if soup is not None and onions is not None
+            else None,
+            soup_human=soup.human.accepts(onions) if soup is not None and onions is not None
+            else None,
+            atoms=tuple(reached) if atoms else None,
+        )
+
+    @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> StepEvent:
         kw = {k: v for k, v in doc.items() if k != "kind"}
         for key in ("feedback", "requested", "prohibited", "unsafe"):
@@ -92,6 +149,47 @@ class StepEvent:
             kw["atoms"] = tuple(kw["atoms"])
         kw["violations"] = tuple(dict(v) for v in kw.get("violations", ()))
         return cls(**kw)
+
+
+def keep_templates(directory: str, role: str, data: bytes) -> tuple[str, str]:
+    """Store the bytes of a templates file in ``directory`` under its content hash.
+
+    Returns ``(name, sha256)``; the name is ``templates-<role>-<sha256[:16]>.json``,
+    so one copy serves every log on the same game.  An existing copy is kept.
+    """
+    digest = hashlib.sha256(data).hexdigest()
+    name = f"templates-{role}-{digest[:16]}.json"
+    dest = os.path.join(directory, name)
+    if not os.path.exists(dest):
+        write_bytes_atomic(dest, data)
+    return name, digest
+
+
+def store_templates_beside(log: str, templates: Templates, role: str) -> dict[str, str | None]:
+    """Keep a copy of the templates file a log is written on, beside the log.
+
+    The header then records the copy's name and its full SHA-256, and a replay
+    finds it without recompiling.  Nothing is copied when the log goes to a
+    stream (stdout, a FIFO) or the templates were not loaded from a file
+    (then the header records what is known).
+    """
+    if templates.path is None or templates.digest is None or output_kind(log) in (
+        "stream",
+        "stdout",
+    ):
+        return {f"{role}_file": templates.path, f"{role}_sha256": templates.digest}
+    directory = os.path.dirname(os.path.abspath(log))
+    if os.path.dirname(os.path.abspath(templates.path)) == directory:
+        return {f"{role}_file": os.path.basename(templates.path),
+                f"{role}_sha256": templates.digest}
+    data = read_regular(templates.path, what="templates file")
+    if hashlib.sha256(data).hexdigest() != templates.digest:
+        raise HrliError(
+            f"{templates.path} changed on disk after it was loaded; the log cannot record "
+            "the file it was played on"
+        )
+    name, digest = keep_templates(directory, role, data)
+    return {f"{role}_file": name, f"{role}_sha256": digest}
 
 
 def dumps_line(doc: Mapping[str, Any]) -> str:
@@ -105,11 +203,19 @@ class EventWriter:
     file is removed and no half-written log is left behind.
     """
 
-    def __init__(self, path: str | os.PathLike[str], header: Mapping[str, Any]) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        header: Mapping[str, Any],
+        templates: Mapping[str, Templates | None] | None = None,
+    ) -> None:
         self.path = os.fspath(path)
-        self._out: OutputFile | None = OutputFile(self.path)
-        head = {"kind": "run", "format": EVENTS_FORMAT, "version": EVENTS_VERSION}
+        head: dict[str, Any] = {"kind": "run", "format": EVENTS_FORMAT, "version": EVENTS_VERSION}
         head.update(header)
+        for role, t in (templates or {}).items():
+            if t is not None:
+                head.update(store_templates_beside(self.path, t, role))
+        self._out: OutputFile | None = OutputFile(self.path)
         self._out.write(dumps_line(head))
 
     def write(self, event: StepEvent) -> None:
@@ -149,62 +255,64 @@ def write_events(
             w.write(ev)
 
 
-def _lines(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+#: A log is read whole; far more than a 500-move study session (≈ 1 MB) needs.
+LOG_LIMIT = 1 << 30
+_STEP_FIELDS = frozenset(f.name for f in fields(StepEvent))
+
+
+def read_log(
+    path: str | os.PathLike[str],
+) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]]]:
+    """The header, the step lines (the :class:`StepEvent` keys, as logged) and their extras.
+
+    Extras are the keys a writer adds beyond :class:`StepEvent` (``hrli play``:
+    ``time``, ``shown``).  Raises :class:`HrliError` naming the line for
+    anything that is not an ``hrli-events`` v1 log; only a regular file of at
+    most :data:`LOG_LIMIT` bytes is read.
+    """
     p = os.fspath(path)
+    data = read_regular(p, limit=LOG_LIMIT, what="log")
     try:
-        with open(p, encoding="utf-8") as handle:
-            raw = handle.readlines()
-    except OSError as exc:
-        raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-    docs = []
-    for number, line in enumerate(raw, start=1):
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise HrliError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    header: dict[str, Any] | None = None
+    steps: list[dict[str, Any]] = []
+    extras: list[dict[str, Any]] = []
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
         try:
             doc = json.loads(line)
         except json.JSONDecodeError as exc:
-            raise HrliError(f"{p}:{number}: not a JSON line: {exc.msg}") from None
+            raise HrliError(f"{p}:{number}:{exc.colno}: not a JSON line: {exc.msg}") from None
+        except RecursionError:
+            raise HrliError(f"{p}:{number}: JSON nested too deeply") from None
         if not isinstance(doc, dict) or doc.get("kind") not in ("run", "step"):
             raise HrliError(f"{p}:{number}: not an hrli event (no \"kind\": run|step)")
-        docs.append(doc)
-    if not docs or docs[0]["kind"] != "run" or docs[0].get("format") != EVENTS_FORMAT:
-        raise HrliError(f"{p}: not an {EVENTS_FORMAT} log (the first line must be the run header)")
-    if docs[0].get("version") != EVENTS_VERSION:
-        raise HrliError(f"{p}: unsupported log version {docs[0].get('version')!r}")
-    return docs
-
-
-def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The run header of a log (its first line)."""
-    return _lines(path)[0]
+        if header is None:
+            if doc["kind"] != "run" or doc.get("format") != EVENTS_FORMAT:
+                raise HrliError(
+                    f"{p}:{number}: not an {EVENTS_FORMAT} log (the first line must be the "
+                    "run header)"
+                )
+            if doc.get("version") != EVENTS_VERSION:
+                raise HrliError(f"{p}:{number}: unsupported log version {doc.get('version')!r}")
+            header = doc
+            continue
+        if doc["kind"] != "step":
+            raise HrliError(f"{p}:{number}: a second run header")
+        steps.append({k: v for k, v in doc.items() if k in _STEP_FIELDS})
+        extras.append({k: v for k, v in doc.items() if k not in _STEP_FIELDS and k != "kind"})
+    if header is None:
+        raise HrliError(f"{p}: empty log (no run header)")
+    return header, steps, extras
 
 
 def read_events(path: str | os.PathLike[str]) -> list[StepEvent]:
-    """The step events of a log, in order."""
+    """The step events of a log, in order (as logged: :mod:`hrli.runtime.replay` checks them)."""
+    _, steps, _ = read_log(path)
     try:
-        return [StepEvent.from_json(d) for d in _lines(path)[1:]]
-    except TypeError as exc:
+        return [StepEvent.from_json(d) for d in steps]
+    except (TypeError, ValueError) as exc:
         raise HrliError(f"{os.fspath(path)}: malformed step event: {exc}") from None
-
-
-def replay(templates: Templates, events: Iterable[StepEvent]) -> list[int]:
-    """Re-track a log on a templates file; returns the visited vertex ids.
-
-    Raises :class:`hrli.runtime.tracker.ActionNotAvailable` at the first
-    logged action that is not a move of the game, or whose logged states
-    disagree with the file.
-    """
-    tr = Tracker(templates)
-    visited = [int(templates.vertex_id[tr.vertex])]
-    for ev in events:
-        if int(templates.vertex_id[tr.vertex]) != ev.vertex:
-            raise HrliError(
-                f"step {ev.step}: the log says vertex {ev.vertex}, the replay is at "
-                f"{int(templates.vertex_id[tr.vertex])}"
-            )
-        if ev.action is None:
-            tr.step_edge(ev.edge)  # a bare game: edges are the only names
-        else:
-            tr.step(ev.action, next_state=ev.next_state)
-        visited.append(int(templates.vertex_id[tr.vertex]))
-    return visited

@@ -39,13 +39,11 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
     CompileFn,
-    GoalSpec,
-    Recipe,
     RunResult,
     SoupsDelivered,
-    SoupSpec,
     compile_to_file,
     default_compile_fn,
     simulate,

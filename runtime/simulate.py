@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -26,97 +25,12 @@ from typing import IO, Any, Protocol
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.controller import Controller
 from hrli.runtime.events import EventWriter, StepEvent
-from hrli.runtime.feedback import NO_FEEDBACK, FeedbackMonitor
 from hrli.runtime.human import SimulatedHuman
-from hrli.runtime.robot import Robot
-from hrli.runtime.templates import ROBOT, Templates, action_words, load_templates
+from hrli.runtime.readings import ACCEPTING, GoalSpec, SoupSpec
+from hrli.runtime.templates import Templates, action_words, load_templates
 from hrli.runtime.tracker import ActionNotAvailable, Tracker
-
-
-# ------------------------------------------------------------------ domain readings
-@dataclass(frozen=True)
-class GoalSpec:
-    """When a reached vertex counts as a *goal* of a task.
-
-    ``kind="accepting"``: the vertex's priority (that of the automaton
-    transition reading the state's label) is the automaton's largest
-    priority and even.  For a Büchi task ``G F φ`` translated to a colored
-    parity-max-even automaton these are exactly the states where φ holds.
-    ``kind="label"``: all of ``propositions`` are true in the state's label.
-    """
-
-    kind: str = "accepting"
-    propositions: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("accepting", "label"):
-            raise ValueError(f"GoalSpec.kind must be 'accepting' or 'label', not {self.kind!r}")
-
-    def reader(self, t: Templates) -> Callable[[int], bool]:
-        if self.kind == "label":
-            missing = [p for p in self.propositions if p not in t.propositions]
-            if missing:
-                raise HrliError(
-                    f"goal proposition {missing[0]!r} is not a proposition of "
-                    f"{t.path or 'the file'} (it has: {', '.join(t.propositions) or 'none'})"
-                )
-            bits = sum(1 << t.propositions.index(p) for p in self.propositions)
-            labels = t.state_label or ()
-            return lambda v: (g := int(t.vertex_state[v])) >= 0 and labels[g] & bits == bits
-        top = t.max_automaton_priority
-        if top is None:
-            top = int(t.priority.max()) if t.n_vertices else 0
-        if top % 2:
-            return lambda v: False
-        return lambda v: int(t.priority[v]) == top
-
-
-@dataclass(frozen=True)
-class Recipe:
-    """A soup recipe of Table I: ``op`` in ``==``, ``>=``, ``<=`` and a number of onions."""
-
-    op: str
-    onions: int
-
-    def __post_init__(self) -> None:
-        if self.op not in ("==", ">=", "<="):
-            raise ValueError(f"recipe op must be ==, >= or <=, not {self.op!r}")
-
-    def accepts(self, k: int) -> bool:
-        if self.op == "==":
-            return k == self.onions
-        if self.op == ">=":
-            return k >= self.onions
-        return k <= self.onions
-
-    def __str__(self) -> str:
-        return ("=" if self.op == "==" else self.op.replace(">=", "≥").replace("<=", "≤")) + str(
-            self.onions
-        )
-
-
-@dataclass(frozen=True)
-class SoupSpec:
-    """How a delivered soup shows in a state: an atom ``(predicate obj)``.
-
-    The Overcooked model records the last delivered soup as ``(delivered oK)``,
-    true exactly in the state right after a delivery; ``number`` extracts K
-    from the object name.
-    """
-
-    robot: Recipe
-    human: Recipe
-    predicate: str = "delivered"
-    number: str = r"o(\d+)"
-
-    def read(self, atoms: tuple[str, ...]) -> int | None:
-        pat = re.compile(r"\(\s*" + re.escape(self.predicate) + r"\s+" + self.number + r"\s*\)")
-        for a in atoms:
-            m = pat.fullmatch(a)
-            if m:
-                return int(m.group(1))
-        return None
 
 
 # ------------------------------------------------------------------ results
@@ -295,8 +209,8 @@ def simulate(
     log: str | os.PathLike[str] | None = None,
     log_atoms: bool = False,
     soup: SoupSpec | None = None,
-    robot_goal: GoalSpec = GoalSpec(),
-    human_goal: GoalSpec = GoalSpec(),
+    robot_goal: GoalSpec = ACCEPTING,
+    human_goal: GoalSpec = ACCEPTING,
     progress: float = 0.0,
     human_progress: float = 0.0,
     live_rule: str = "every-skip",
@@ -329,12 +243,11 @@ def simulate(
         "live_rule": live_rule,
     }
     result = RunResult(rt.path, ht.path if ht else None, alpha, seed, options)
-    r_tr = Tracker(rt)
+    ctrl = Controller(rt, alpha=alpha, seed=seed, window=window, live_rule=live_rule,
+                      feedback=feedback, adaptive=adaptive, progress=progress)
     h_tr = Tracker(ht) if ht is not None else None
-    robot = Robot(rt, seed, adaptive=adaptive, progress=progress)
     human = SimulatedHuman(ht if ht is not None else rt, seed, comply,
                            own_template=ht is not None, progress=human_progress)
-    monitor = FeedbackMonitor(rt, alpha, window=window, enabled=feedback, live_rule=live_rule)
     robot_goal_at = robot_goal.reader(rt)
     if ht is not None:
         human_goal_at = human_goal.reader(ht)
@@ -348,75 +261,49 @@ def simulate(
         writer = EventWriter(
             log,
             {
-                "robot_file": rt.path,
-                "human_file": ht.path if ht else None,
+                "mode": "simulate",
                 "alpha": alpha,
                 "seed": seed,
+                "soup": soup.to_json() if soup is not None else None,
+                "robot_goal": robot_goal.to_json(),
+                "human_goal": human_goal.to_json(),
                 **options,
             },
+            templates={"robot": rt, "human": ht},
         )
     try:
         result.status = "max_moves"
         for step in range(max_moves):
-            v = r_tr.vertex
-            fb = NO_FEEDBACK
-            complied: bool | None = None
-            if int(rt.owner[v]) == ROBOT:
-                choice = robot.choose(v)
-                edge, tier = choice.edge, choice.tier
+            if ctrl.turn == "robot":
+                ctrl.robot()
+                move = ctrl.history[-1]
                 if h_tr is not None and ht is not None:
-                    h_tr.step_edge(_edge_for(ht, h_tr.vertex, rt, edge))
+                    h_tr.step_edge(_edge_for(ht, h_tr.vertex, rt, move.edge))
             else:
-                fb = monitor.advise(v)
+                fb = ctrl.feedback().record
                 if h_tr is not None and ht is not None:
                     hc = human.choose(h_tr.vertex, fb)
-                    edge = _edge_for(rt, v, ht, hc.edge)
+                    edge = _edge_for(rt, ctrl.vertex, ht, hc.edge)
                     h_tr.step_edge(hc.edge)
                 else:
-                    hc = human.choose(v, fb)
-                    edge = hc.edge
-                complied, tier = hc.complied, hc.tier
-            g = r_tr.state
-            violations = monitor.record(edge)
-            r_tr.step_edge(edge)
-            w = r_tr.vertex
-            g2 = r_tr.state
-            if h_tr is not None and h_tr.state != g2:
+                    edge = human.choose(ctrl.vertex, fb).edge
+                move = ctrl.step_edge(edge)
+            if h_tr is not None and h_tr.state != move.next_state:
                 raise HrliError(
-                    f"step {step}: the robot's file reaches state {g2}, the human's {h_tr.state}"
-                    " (the files are not built on the same state graph)"
+                    f"step {step}: the robot's file reaches state {move.next_state}, the "
+                    f"human's {h_tr.state} (the files are not built on the same state graph)"
                 )
-            atoms = rt.atoms(g2) if g2 is not None else ()
-            soup_k = soup.read(atoms) if soup is not None else None
-            s_robot = s_human = None
-            if soup is not None and soup_k is not None:
-                s_robot, s_human = soup.robot.accepts(soup_k), soup.human.accepts(soup_k)
-                result.soups.append(Soup(step, soup_k, s_robot, s_human))
-            ev = StepEvent(
-                step=step,
-                mover="robot" if int(rt.owner[v]) == ROBOT else "human",
-                vertex=int(rt.vertex_id[v]),
-                state=g,
-                action=rt.action[edge],
-                edge=edge,
-                next_state=g2,
-                alpha=alpha,
-                frequency=round(monitor.frequency, 6),
-                feedback_on=monitor.on,
-                feedback=fb.messages,
-                requested=fb.requested,
-                prohibited=fb.prohibited,
-                unsafe=fb.unsafe,
-                complied=complied,
-                violations=tuple(x.to_json() for x in violations),
-                tier=tier,
-                robot_goal=bool(robot_goal_at(w)),
-                human_goal=bool(human_goal_at(h_tr.vertex if h_tr is not None else w)),
-                soup=soup_k,
-                soup_robot=s_robot,
-                soup_human=s_human,
-                atoms=tuple(atoms) if log_atoms else None,
+            ev = StepEvent.from_move(
+                rt,
+                move,
+                robot_goal=bool(robot_goal_at(move.target)),
+                human_goal=bool(human_goal_at(h_tr.vertex if h_tr is not None else move.target)),
+                soup=soup,
+                atoms=log_atoms,
             )
+            if ev.soup is not None:
+                result.soups.append(Soup(step, ev.soup, bool(ev.soup_robot),
+                                         bool(ev.soup_human)))
             result.events.append(ev)
             if writer is not None:
                 writer.write(ev)

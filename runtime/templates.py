@@ -22,6 +22,8 @@ positions):
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -31,7 +33,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError
+from hrli.errors import HrliError, TemplateFileError
+from hrli.fileio import read_regular
 
 FORMAT = "hrli-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -122,6 +125,9 @@ class Templates:
     status: Mapping[str, Any]
     raw_stats: Mapping[str, Any]
     _vertex_of: Mapping[tuple[int, int], int]
+    #: SHA-256 of the file's bytes (None when built from a mapping): what event logs
+    #: record, so that a replay can tell the file it was played on from another one
+    digest: str | None = None
 
     # ----------------------------------------------------------------- queries
     @property
@@ -232,14 +238,20 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
     else:
         path = os.fspath(source)
         try:
-            with open(path, encoding="utf-8") as handle:
-                doc = json.load(handle)
-        except OSError as exc:
-            raise TemplateFileError(f"cannot read {path}: {exc.strerror}") from None
+            data = read_regular(path, what="templates file")
+        except HrliError as exc:
+            raise TemplateFileError(str(exc)) from None
+        try:
+            doc = json.loads(data)
         except json.JSONDecodeError as exc:
             raise TemplateFileError(
                 f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
             ) from None
+        except UnicodeDecodeError as exc:
+            raise TemplateFileError(
+                f"{path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
+            ) from None
+        return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
 
 

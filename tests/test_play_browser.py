@@ -46,7 +46,8 @@ pytest.importorskip("uvicorn", reason="hrli play needs uvicorn")
 import uvicorn  # noqa: E402
 from playwright.sync_api import Page, sync_playwright  # noqa: E402
 
-from hrli.runtime.play import PlaySession, build_session, create_app, replay  # noqa: E402
+from hrli.runtime.play import PlaySession, build_session, create_app  # noqa: E402
+from hrli.runtime.replay import replay  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_play_server import write_tiny_grid  # noqa: E402

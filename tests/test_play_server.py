@@ -34,7 +34,8 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from starlette.testclient import TestClient
 
-from hrli.runtime.play import build_session, create_app, main_replay, read_log, replay  # noqa: E402
+from hrli.runtime.play import build_session, create_app  # noqa: E402
+from hrli.runtime.replay import main_replay, read_log, replay  # noqa: E402
 
 CELLS = [f"c{r}{c}" for r in (1, 2, 3) for c in (1, 2, 3)]
 MAX_RED, MAX_BLUE = 2, 1

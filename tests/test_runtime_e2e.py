@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, compile_to_file, simulate
+from hrli.runtime.readings import Recipe, SoupSpec
+from hrli.runtime.simulate import SoupsDelivered, compile_to_file, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

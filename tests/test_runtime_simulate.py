@@ -12,14 +12,14 @@ import pytest
 import runtime_games as G
 
 from hrli.errors import HrliError
-from hrli.runtime.events import read_events, read_header, replay
+from hrli.runtime.events import read_events, read_log
 from hrli.runtime.experiment import Scenario, main_experiment
 from hrli.runtime.feedback import Feedback
 from hrli.runtime.human import SimulatedHuman
+from hrli.runtime.readings import Recipe, SoupSpec
+from hrli.runtime.replay import replay
 from hrli.runtime.simulate import (
-    Recipe,
     SoupsDelivered,
-    SoupSpec,
     format_trace,
     main_simulate,
     simulate,
@@ -103,24 +103,30 @@ def test_seeded_runs_reproduce_exactly(fork_files: tuple[str, str, str], tmp_pat
 
 def test_events_round_trip_and_replay(fork_files: tuple[str, str, str], tmp_path: Path) -> None:
     robot, _, free = fork_files
-    log = tmp_path / "run.jsonl"
+    log = tmp_path / "logs" / "run.jsonl"
     r = simulate(robot, free, alpha=0.02, seed=3, max_moves=120, log=log, log_atoms=True)
     assert read_events(log) == r.events
-    head = read_header(log)
+    head, _, _ = read_log(log)
     assert head["kind"] == "run" and head["alpha"] == 0.02 and head["seed"] == 3
     t = load_templates(robot)
-    visited = replay(t, read_events(log))
-    assert len(visited) == 121
+    # The log keeps the templates it was played on beside it, named by content hash.
+    assert head["robot_sha256"] == t.digest
+    assert (log.parent / head["robot_file"]).read_bytes() == Path(robot).read_bytes()
+    report = replay(str(log))
+    assert report.ok, report.mismatches
+    assert len(report.events) == 120
     assert all(ev.atoms == t.atoms(ev.next_state) for ev in r.events)
     # A tampered log is caught.
     lines = log.read_text().splitlines()
     doc = json.loads(lines[3])
     doc["action"] = "(zz)"
     lines[3] = json.dumps(doc)
-    bad = tmp_path / "bad.jsonl"
+    bad = log.parent / "bad.jsonl"
     bad.write_text("\n".join(lines) + "\n")
-    with pytest.raises(HrliError, match="'zz' is not available"):
-        replay(t, read_events(bad))
+    report = replay(str(bad))
+    assert not report.ok
+    assert any("'(zz)'" in m for m in report.mismatches), report.mismatches
+    assert len(report.events) == 2  # replayed up to the forged move, not beyond
     (tmp_path / "junk.jsonl").write_text("{}\n")
     with pytest.raises(HrliError, match="not an hrli event"):
         read_events(tmp_path / "junk.jsonl")

@@ -16,11 +16,6 @@ from typing import Any
 
 _WHERE = {
     "create_app": "hrli.runtime.play.app",
-    "ReplayReport": "hrli.runtime.play.replaylog",
-    "main_replay": "hrli.runtime.play.replaylog",
-    "plot_replay": "hrli.runtime.play.replaylog",
-    "read_log": "hrli.runtime.play.replaylog",
-    "replay": "hrli.runtime.play.replaylog",
     "build_session": "hrli.runtime.play.server",
     "main_play": "hrli.runtime.play.server",
     "PlayError": "hrli.runtime.play.session",

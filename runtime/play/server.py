@@ -13,7 +13,7 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.runtime.play.session import PlaySession, load_document
-from hrli.runtime.simulate import SoupSpec
+from hrli.runtime.readings import SoupSpec
 from hrli.runtime.templates import Templates, load_templates
 
 

@@ -1,13 +1,12 @@
 """One person's play session: the human side clicked in a browser, the robot of Section IV-C.
 
-The session is the browser-free core of ``hrli play`` (issue 6).  It drives
-exactly the runtime that ``hrli simulate`` uses, on the same JSON: a
-:class:`~hrli.runtime.tracker.Tracker` follows the game of the robot's file,
-:class:`~hrli.runtime.robot.Robot` picks the robot's moves (uniformly among
-Π_r-allowed edges, DESIGN.md §6) and
-:class:`~hrli.runtime.feedback.FeedbackMonitor` watches the person against
-Π_h and decides what the robot says.  The only difference from the
-simulator is that the human's move comes from a click.
+The session is the browser-free core of ``hrli play``.  It drives exactly the
+runtime that ``hrli simulate`` uses, on the same JSON: a
+:class:`~hrli.runtime.controller.Controller` holds the game of the robot's
+file, the adaptive robot (uniformly among Π_r-allowed actions) and the
+feedback monitor that watches the person against Π_h and decides what the
+robot says.  The only difference from the simulator is that the human's move
+comes from a click.
 
 Turn protocol.  At a human vertex the session computes the feedback once
 (:meth:`FeedbackMonitor.advise`) and freezes it: what the page shows is what
@@ -40,18 +39,22 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import IO, Any
 
-from hrli.errors import HrliError
-from hrli.fileio import write_text_atomic
-from hrli.runtime.events import EVENTS_FORMAT, EVENTS_VERSION, StepEvent, dumps_line
-from hrli.runtime.feedback import NO_FEEDBACK, Feedback, FeedbackMonitor
-from hrli.runtime.robot import Robot
-from hrli.runtime.simulate import GoalSpec, SoupSpec
-from hrli.runtime.templates import HUMAN, ROBOT, Templates, action_words
+from hrli.errors import HrliError, InternalError
+from hrli.runtime.controller import Controller, Move
+from hrli.runtime.events import (
+    EVENTS_FORMAT,
+    EVENTS_VERSION,
+    StepEvent,
+    dumps_line,
+    keep_templates,
+)
+from hrli.runtime.feedback import NO_FEEDBACK, Feedback
+from hrli.runtime.readings import GoalSpec, SoupSpec
+from hrli.runtime.templates import Templates, action_words
 from hrli.runtime.tracker import Tracker
 
 #: Keys a play log adds to each step line beyond :class:`StepEvent`'s fields.
 EXTRA_STEP_KEYS = ("time", "shown")
-_DELIVERED = re.compile(r"\(\s*delivered\s+\S*?(\d+)\s*\)")
 _SAFE_ID = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 
@@ -142,32 +145,18 @@ class SessionLog:
 
 
 def file_digest(text: str) -> str:
+    """SHA-256 of a templates document's UTF-8 bytes (what the log header records)."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def store_templates(log_dir: str, text: str, role: str) -> str:
     """Keep a copy of a templates document next to the logs (replays need no recompiling).
 
-    The name carries the document's hash, so one copy serves every session
-    on the same game; written via a temporary file and a rename.
+    The name carries the document's hash (hrli.runtime.events.keep_templates),
+    so one copy serves every session on the same game.
     """
-    name = f"templates-{role}-{file_digest(text)[:16]}.json"
-    path = os.path.join(log_dir, name)
-    if not os.path.exists(path):
-        try:
-            write_text_atomic(path, text)
-        except OSError as exc:
-            raise HrliError(f"cannot write {path}: {exc.strerror}") from None
+    name, _ = keep_templates(log_dir, role, text.encode("utf-8"))
     return name
-
-
-def soup_onions(atoms: tuple[str, ...]) -> int | None:
-    """The onions of the soup delivered by the move that reached ``atoms`` (Overcooked)."""
-    for a in atoms:
-        m = _DELIVERED.fullmatch(a)
-        if m:
-            return int(m.group(1))
-    return None
 
 
 def check_same_game(rt: Templates, ht: Templates) -> None:
@@ -254,15 +243,13 @@ class PlaySession:
     def _start_game(self) -> None:
         self.game += 1
         self.seed = self.base_seed + self.game - 1
-        self.tracker = Tracker(self.t)
+        self.controller = Controller(self.t, alpha=self.alpha, seed=self.seed,
+                                     window=self.window)
         self.htracker = Tracker(self.ht) if self.ht is not None else None
-        self.robot = Robot(self.t, self.seed)
-        self.monitor = FeedbackMonitor(self.t, self.alpha, window=self.window)
         self.step = 0
         self.progress = Progress()
         self.last: dict[str, StepEvent | None] = {"human": None, "robot": None}
         self.events: list[StepEvent] = []
-        self._feedback: Feedback | None = None
         self._shown: str | None = None
         self.started = self.clock()
         self._enter_turn()
@@ -278,6 +265,7 @@ class PlaySession:
             self.log_paths.append(path)
 
     def _header(self) -> dict[str, Any]:
+        c = self.controller
         return {
             "mode": "play",
             "participant": self.participant,
@@ -285,15 +273,18 @@ class PlaySession:
             "seed": self.seed,
             "alpha": self.alpha,
             "window": self.window,
+            "live_rule": c.live_rule,
+            "progress": c.progress,
             "robot_delay": self.robot_delay,
             "robot_file": self.stored.get("robot", self.t.path),
-            "robot_sha256": self.digests.get("robot"),
+            "robot_sha256": self.digests.get("robot", self.t.digest),
             "human_file": self.stored.get("human", self.ht.path if self.ht else None),
-            "human_sha256": self.digests.get("human"),
+            "human_sha256": self.digests.get("human", self.ht.digest if self.ht else None),
+            "soup": self.soup.to_json() if self.soup is not None else None,
             "source": self.source,
             "started": self.started,
-            "adaptive": True,
-            "feedback": True,
+            "adaptive": c.adaptive,
+            "feedback": c.feedback_enabled,
         }
 
     def restart(self) -> None:
@@ -311,33 +302,28 @@ class PlaySession:
                 self.log = None
 
     def _enter_turn(self) -> None:
-        """Freeze the feedback of a human turn the moment the turn begins."""
-        v = self.tracker.vertex
-        if int(self.t.owner[v]) == HUMAN:
-            self._feedback = self.monitor.advise(v)
-            self._shown = self.clock()
-        else:
-            self._feedback = None
-            self._shown = None
+        """Note when a human turn begins (the controller froze its feedback then)."""
+        self._shown = self.clock() if self.controller.turn == "human" else None
 
     # ------------------------------------------------------------ queries
     @property
     def turn(self) -> str:
-        return "human" if int(self.t.owner[self.tracker.vertex]) == HUMAN else "robot"
+        return self.controller.turn
 
     @property
     def feedback(self) -> Feedback:
-        return self._feedback if self._feedback is not None else NO_FEEDBACK
+        """What the robot says at this human turn (the monitor's record; empty at robot turns)."""
+        fb = self.controller.feedback()
+        return fb.record if self.controller.turn == "human" else NO_FEEDBACK
 
     @property
     def atoms(self) -> tuple[str, ...]:
-        g = self.tracker.state
-        return self.t.atoms(g) if g is not None else ()
+        return tuple(self.controller.state)
 
     def human_actions(self) -> list[ActionView]:
         """The person's actions now (empty at the robot's turn), in edge-id order."""
-        v = self.tracker.vertex
-        if int(self.t.owner[v]) != HUMAN:
+        c = self.controller
+        if c.turn != "human":
             return []
         fb = self.feedback
         req, pro = set(fb.requested_edges), set(fb.prohibited_edges)
@@ -349,11 +335,11 @@ class PlaySession:
                 int(e) in req,
                 int(e) in pro,
             )
-            for e in self.t.out_edges(v)
+            for e in self.t.out_edges(c.vertex)
         ]
 
     def robot_goal_now(self) -> bool:
-        return bool(self._robot_goal(self.tracker.vertex))
+        return bool(self._robot_goal(self.controller.vertex))
 
     def human_goal_now(self) -> bool | None:
         if self._human_goal is None or self.htracker is None:
@@ -362,12 +348,12 @@ class PlaySession:
 
     # ------------------------------------------------------------ moves
     def set_alpha(self, alpha: float) -> None:
-        """Change α.  Like every input of the monitor it counts from the next human move on."""
+        """Change α; it counts from the next human turn on (the shown feedback stays)."""
         if not 0.0 <= alpha <= 1.0:
             raise PlayError(f"alpha must lie in [0, 1], not {alpha}")
         with self.lock:
             self.alpha = alpha
-            self.monitor.alpha = alpha
+            self.controller.alpha = alpha
 
     def _check_step(self, step: int | None) -> None:
         if step is not None and step != self.step:
@@ -379,113 +365,78 @@ class PlaySession:
         """The person takes ``action`` (PDDL name, with or without parentheses)."""
         with self.lock:
             self._check_step(step)
-            v = self.tracker.vertex
-            if int(self.t.owner[v]) != HUMAN:
+            c = self.controller
+            if c.turn != "human":
                 raise PlayError("it is the robot's turn", 409)
-            edge = self.t.find_edge(v, action)
-            if edge is None:  # a bare game names its edges "move to vertex N"
-                want = action_words(action)
-                named = [int(e) for e in self.t.out_edges(v) if self.t.edge_name(int(e)) == want]
-                edge = named[0] if named else None
+            edge = c.find(action)
             if edge is None:
                 raise PlayError(f"{action_words(action)!r} is not one of your actions now")
-            fb = self.feedback
-            name = self.t.edge_name(edge)
-            complied: bool | None = None
-            if fb.given:
-                complied = name not in fb.prohibited and (not fb.requested or name in fb.requested)
-            return self._move(edge, "human", fb, complied, tier=1)
+            self._check_human_file(edge)
+            return self._record(c.step_edge(edge))
 
     def robot_move(self, step: int | None = None) -> StepEvent:
         """The robot's move: a uniformly random Π_r-allowed edge (hrli.runtime.robot)."""
         with self.lock:
             self._check_step(step)
-            v = self.tracker.vertex
-            if int(self.t.owner[v]) != ROBOT:
+            c = self.controller
+            if c.turn != "robot":
                 raise PlayError("it is your turn, not the robot's", 409)
-            choice = self.robot.choose(v)
-            return self._move(choice.edge, "robot", NO_FEEDBACK, None, tier=choice.tier)
+            for e in self.t.out_edges(c.vertex):  # whichever the robot picks must map
+                self._check_human_file(int(e))
+            c.robot()
+            return self._record(c.history[-1])
 
-    def _move(
-        self, edge: int, mover: str, fb: Feedback, complied: bool | None, tier: int
-    ) -> StepEvent:
-        t = self.t
-        v = self.tracker.vertex
-        g = self.tracker.state
-        he: int | None = None
+    def _check_human_file(self, edge: int) -> None:
+        """Look a move up in the human's file before it is made, so a mismatch changes nothing."""
+        if self.htracker is None or self.ht is None:
+            return
+        action = self.t.action[edge]
+        if action is None or self.ht.find_edge(self.htracker.vertex, action) is None:
+            raise HrliError(
+                f"{self.t.edge_name(edge)!r} is a move of the robot's file but not of the "
+                "human's (the files are not built on the same state graph)"
+            )
+
+    def _record(self, move: Move) -> StepEvent:
         if self.htracker is not None and self.ht is not None:
-            # Look the move up in the human's file before changing anything, so that a
-            # mismatch leaves the game as it was.
-            action = t.action[edge]
-            he = self.ht.find_edge(self.htracker.vertex, action) if action is not None else None
+            he = self.ht.find_edge(self.htracker.vertex, move.action)
             if he is None:
-                raise HrliError(
-                    f"{t.edge_name(edge)!r} is a move of the robot's file but not of the "
-                    "human's (the files are not built on the same state graph)"
-                )
-        violations = self.monitor.record(edge)
-        self.tracker.step_edge(edge)
-        if self.htracker is not None and he is not None:
+                raise InternalError(f"{move.action!r} was checked against the human's file")
             self.htracker.step_edge(he)
-        w = self.tracker.vertex
-        g2 = self.tracker.state
-        atoms = t.atoms(g2) if g2 is not None else ()
-        onions = self.soup.read(atoms) if self.soup is not None else soup_onions(atoms)
-        s_robot = s_human = None
-        if onions is not None and self.soup is not None:
-            s_robot, s_human = self.soup.robot.accepts(onions), self.soup.human.accepts(onions)
-        robot_goal = bool(self._robot_goal(w))
         human_goal = bool(
             self._human_goal is not None
             and self.htracker is not None
             and self._human_goal(self.htracker.vertex)
         )
-        ev = StepEvent(
-            step=self.step,
-            mover=mover,
-            vertex=int(t.vertex_id[v]),
-            state=g,
-            action=t.action[edge],
-            edge=edge,
-            next_state=g2,
-            alpha=self.alpha,
-            frequency=round(self.monitor.frequency, 6),
-            feedback_on=self.monitor.on,
-            feedback=fb.messages,
-            requested=fb.requested,
-            prohibited=fb.prohibited,
-            unsafe=fb.unsafe,
-            complied=complied,
-            violations=tuple(x.to_json() for x in violations),
-            tier=tier,
-            robot_goal=robot_goal,
+        ev = StepEvent.from_move(
+            self.t,
+            move,
+            robot_goal=bool(self._robot_goal(move.target)),
             human_goal=human_goal,
-            soup=onions,
-            soup_robot=s_robot,
-            soup_human=s_human,
-            atoms=tuple(atoms),
+            soup=self.soup,
+            atoms=True,
         )
         p = self.progress
         p.moves += 1
-        p.robot_goals += robot_goal
-        p.human_goals += human_goal
-        if onions is not None:
-            p.soups[onions] = p.soups.get(onions, 0) + 1
-            p.soups_robot += bool(s_robot)
-            p.soups_human += bool(s_human)
-        if mover == "human":
+        p.robot_goals += ev.robot_goal
+        p.human_goals += ev.human_goal
+        if ev.soup is not None:
+            p.soups[ev.soup] = p.soups.get(ev.soup, 0) + 1
+            p.soups_robot += bool(ev.soup_robot)
+            p.soups_human += bool(ev.soup_human)
+        if ev.mover == "human":
             p.human_moves += 1
-            p.violating_moves += bool(violations)
-            p.frequencies.append(self.monitor.frequency)
-            if fb.given:
+            p.violating_moves += bool(ev.violations)
+            p.frequencies.append(self.controller.frequency)
+            if ev.feedback:
                 p.feedback_turns += 1
-                p.complied += bool(complied)
-                p.ignored += not complied
+                p.complied += bool(ev.complied)
+                p.ignored += not ev.complied
         when = self.clock()
         if self.log is not None:
-            self.log.step(ev, when=when, shown=self._shown if mover == "human" else None)
+            self.log.step(ev, when=when, shown=self._shown if ev.mover == "human" else None)
         self.events.append(ev)
-        self.last[mover] = ev
+        self.last[ev.mover] = ev
         self.step += 1
         self._enter_turn()
         return ev
@@ -500,8 +451,8 @@ class PlaySession:
                 "game": self.game,
                 "step": self.step,
                 "turn": self.turn,
-                "vertex": int(self.t.vertex_id[self.tracker.vertex]),
-                "state": self.tracker.state,
+                "vertex": int(self.t.vertex_id[self.controller.vertex]),
+                "state": self.controller.state_index,
                 "atoms": list(self.atoms),
                 "actions": [
                     {
@@ -520,8 +471,8 @@ class PlaySession:
                 if last_h is not None and last_h.action is not None
                 else None,
                 "alpha": self.alpha,
-                "frequency": self.monitor.frequency,
-                "feedback_on": self.monitor.on,
+                "frequency": self.controller.frequency,
+                "feedback_on": self.controller.feedback_on,
                 "robot_goal": self.robot_goal_now(),
                 "human_goal": self.human_goal_now(),
                 "progress": {

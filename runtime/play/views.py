@@ -417,7 +417,7 @@ class GenericView:
             w = words(atom)
             groups.setdefault(w[0], []).append(" ".join(w[1:]) or "true")
         if not groups:
-            t, v = session.t, session.tracker.vertex
+            t, v = session.t, session.controller.vertex
             if t.state_atoms is None:  # a bare parity game: only vertices have names
                 name = t.vertex_name[v]
                 label = f" ({escape(name)})" if name else ""
@@ -486,8 +486,8 @@ def progress_panel(session: PlaySession) -> str:
                 f"yours {session.soup.human} met {p.soups_human}×"
             )
         rows.append(f"<tr><th>soups</th><td>{escape(soups)}</td></tr>")
-    freq = session.monitor.frequency
-    state = "on" if session.monitor.on else "off"
+    freq = session.controller.frequency
+    state = "on" if session.controller.feedback_on else "off"
     rows.append(
         f"<tr><th>violations</th><td>{p.violating_moves} of {p.human_moves} moves</td></tr>"
         f'<tr><th>frequency</th><td id="frequency">{freq:.3f} vs α = {session.alpha:g} '

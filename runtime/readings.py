@@ -1,0 +1,143 @@
+"""Domain readings: what counts as a *goal* or a delivered *soup*, as data.
+
+What a goal or a soup is depends on the domain, so it comes into the runtime
+as small value objects (never hard-wired in a loop): :class:`GoalSpec` reads
+goal visits off a templates file, :class:`SoupSpec` reads the soup a move
+delivered off the reached state's atoms, with the robot's and the human's
+:class:`Recipe` (Table I of the paper).  Event logs record them in their
+header (``to_json``) so that a replay reads the same way.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from hrli.errors import HrliError
+from hrli.runtime.templates import Templates
+
+
+@dataclass(frozen=True)
+class GoalSpec:
+    """When a reached vertex counts as a *goal* of a task.
+
+    ``kind="accepting"``: the vertex's priority (that of the automaton
+    transition reading the state's label) is the automaton's largest
+    priority and even.  For a Büchi task ``G F φ`` translated to a colored
+    parity-max-even automaton these are exactly the states where φ holds.
+    ``kind="label"``: all of ``propositions`` are true in the state's label.
+    """
+
+    kind: str = "accepting"
+    propositions: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("accepting", "label"):
+            raise ValueError(f"GoalSpec.kind must be 'accepting' or 'label', not {self.kind!r}")
+
+    def to_json(self) -> dict[str, Any]:
+        """The spec as a log header records it (hrli.runtime.replay reads it back)."""
+        return {"kind": self.kind, "propositions": list(self.propositions)}
+
+    @classmethod
+    def from_json(cls, doc: Any) -> GoalSpec:
+        """Inverse of :meth:`to_json`; raises ValueError/TypeError/KeyError on a bad record."""
+        props = doc["propositions"]
+        if not isinstance(props, list) or not all(isinstance(p, str) for p in props):
+            raise ValueError("`propositions` must be a list of names")
+        return cls(str(doc["kind"]), tuple(props))
+
+    def reader(self, t: Templates) -> Callable[[int], bool]:
+        if self.kind == "label":
+            missing = [p for p in self.propositions if p not in t.propositions]
+            if missing:
+                raise HrliError(
+                    f"goal proposition {missing[0]!r} is not a proposition of "
+                    f"{t.path or 'the file'} (it has: {', '.join(t.propositions) or 'none'})"
+                )
+            bits = sum(1 << t.propositions.index(p) for p in self.propositions)
+            labels = t.state_label or ()
+            return lambda v: (g := int(t.vertex_state[v])) >= 0 and labels[g] & bits == bits
+        top = t.max_automaton_priority
+        if top is None:
+            top = int(t.priority.max()) if t.n_vertices else 0
+        if top % 2:
+            return lambda v: False
+        return lambda v: int(t.priority[v]) == top
+
+
+#: The default goal reading: visits of the automaton's accepting priority.
+ACCEPTING: GoalSpec = GoalSpec()
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """A soup recipe of Table I: ``op`` in ``==``, ``>=``, ``<=`` and a number of onions."""
+
+    op: str
+    onions: int
+
+    def __post_init__(self) -> None:
+        if self.op not in ("==", ">=", "<="):
+            raise ValueError(f"recipe op must be ==, >= or <=, not {self.op!r}")
+
+    def accepts(self, k: int) -> bool:
+        if self.op == "==":
+            return k == self.onions
+        if self.op == ">=":
+            return k >= self.onions
+        return k <= self.onions
+
+    def __str__(self) -> str:
+        return ("=" if self.op == "==" else self.op.replace(">=", "≥").replace("<=", "≤")) + str(
+            self.onions
+        )
+
+
+@dataclass(frozen=True)
+class SoupSpec:
+    """How a delivered soup shows in a state: an atom ``(predicate obj)``.
+
+    The Overcooked model records the last delivered soup as ``(delivered oK)``,
+    true exactly in the state right after a delivery; ``number`` extracts K
+    from the object name.
+    """
+
+    robot: Recipe
+    human: Recipe
+    predicate: str = "delivered"
+    number: str = r"o(\d+)"
+
+    def to_json(self) -> dict[str, str]:
+        """The reading as a log header records it (``hrli.runtime.replay`` reads it back)."""
+        return {
+            "robot": f"{self.robot.op}{self.robot.onions}",
+            "human": f"{self.human.op}{self.human.onions}",
+            "predicate": self.predicate,
+            "number": self.number,
+        }
+
+    @classmethod
+    def from_json(cls, doc: Mapping[str, Any]) -> SoupSpec:
+        """Inverse of :meth:`to_json`; raises ValueError/KeyError/TypeError on a bad record."""
+
+        def recipe(text: str) -> Recipe:
+            m = re.fullmatch(r"(==|>=|<=)(\d+)", text)
+            if m is None:
+                raise ValueError(f"recipe {text!r} is not ==K, >=K or <=K")
+            return Recipe(m.group(1), int(m.group(2)))
+
+        number = str(doc["number"])
+        re.compile(number)
+        return cls(recipe(str(doc["robot"])), recipe(str(doc["human"])),
+                   predicate=str(doc["predicate"]), number=number)
+
+    def read(self, atoms: tuple[str, ...]) -> int | None:
+        pat = re.compile(r"\(\s*" + re.escape(self.predicate) + r"\s+" + self.number + r"\s*\)")
+        for a in atoms:
+            m = pat.fullmatch(a)
+            if m:
+                return int(m.group(1))
+        return None
