@@ -10,9 +10,11 @@ with ``reduce_parity`` (Carton & Maceiras's minimal colouring, as Spot
 implements it).
 
 Spot has no time limit of its own and some formulas take very long, so the
-translation runs in a child process that is killed when ``timeout`` expires.
-The child starts as soon as the task is parsed (:func:`start_translation`), so
-its start-up overlaps grounding.
+translation runs in a child process that ends when ``timeout`` seconds of
+*translation* have passed (grounding, which runs meanwhile in the parent,
+does not count).  The child starts before parsing, so Spot's start-up
+overlaps the front end, and gets the formula as soon as the task is parsed,
+so translation overlaps grounding.  It dies with hrli, however hrli ends.
 
 The result is a :class:`ParityAutomaton`: a dense table ``delta[q, v]`` /
 ``priority[q, v]`` over valuations ``v`` of the automaton's propositions
@@ -22,10 +24,15 @@ The result is a :class:`ParityAutomaton`: a dense table ``delta[q, v]`` /
 
 from __future__ import annotations
 
+import atexit
 import json
+import math
+import os
 import re
+import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -70,12 +77,36 @@ class ParityAutomaton:
         return int(self.delta.shape[0])
 
 
-# The child process: reads a Spot formula on stdin, prints the DPA as JSON.
+# The child process.  It must never outlive hrli: on Linux the kernel kills
+# it when its parent dies (PR_SET_PDEATHSIG, which also covers SIGKILL); and
+# it reads the formula as one line of JSON but keeps stdin open, so a
+# watcher thread sees end-of-file when the parent closes the pipe or dies
+# (the portable fallback).  The time limit runs in the child from the moment
+# it has the formula, so it measures translation only: SIGALRM's default
+# action ends the process even inside Spot's C++ code.
 _CHILD = r"""
-import json, sys
+import json, os, signal, sys, threading
+if sys.platform.startswith("linux"):
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except Exception:
+        pass
+if os.getppid() != int(sys.argv[2]):
+    os._exit(1)  # the parent died before PR_SET_PDEATHSIG took effect
+signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C means
 import spot
-text = sys.stdin.read()
-f = spot.formula(text)
+line = sys.stdin.readline()
+if not line:
+    os._exit(1)
+job = json.loads(line)
+def watch():
+    sys.stdin.read()
+    os._exit(1)
+threading.Thread(target=watch, daemon=True).start()
+signal.signal(signal.SIGALRM, signal.SIG_DFL)
+signal.setitimer(signal.ITIMER_REAL, job["timeout"])
+f = spot.formula(job["formula"])
 aut = spot.translate(f, "parity max even", "deterministic", "complete", "colored")
 aut = spot.reduce_parity(aut, True)
 ok, is_max, is_odd = aut.acc().is_parity(True)
@@ -89,7 +120,8 @@ aps = list(aut.ap())
 k = len(aps)
 if k > int(sys.argv[1]):
     print(json.dumps({"error": f"too many propositions ({k})"}))
-    sys.exit(0)
+    sys.stdout.flush()
+    os._exit(0)
 vars_ = [bdict.varnum(p) for p in aps]
 import buddy
 for e in aut.edges():
@@ -103,27 +135,71 @@ for e in aut.edges():
         if (cube & e.cond) != buddy.bddfalse:
             vals.append(v)
     out["edges"].append([e.src, e.dst, marks, spot.bdd_format_formula(bdict, e.cond), vals])
-print(json.dumps(out))
+sys.stdout.write(json.dumps(out))
+sys.stdout.flush()
+os._exit(0)
 """
+
+#: Children not yet reaped, killed at interpreter exit whatever the path.
+_LIVE: set[subprocess.Popen[str]] = set()
+
+
+def _kill(process: subprocess.Popen[str]) -> None:
+    if process.poll() is None:
+        process.kill()
+    try:
+        process.wait(timeout=5)
+    except subprocess.TimeoutExpired:  # pragma: no cover - a kill not delivered
+        pass
+    for stream in (process.stdin, process.stdout, process.stderr):
+        if stream is not None:
+            try:
+                stream.close()
+            except OSError:
+                pass
+    _LIVE.discard(process)
+
+
+@atexit.register
+def _kill_all() -> None:
+    for process in list(_LIVE):
+        _kill(process)
+
+
+def check_timeout(seconds: float) -> float:
+    """A time limit must be a finite positive number of seconds."""
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+        raise HrliError(f"the LTL time limit must be a positive number of seconds, not {seconds}")
+    return float(seconds)
 
 
 class Translator:
     """A child process that imports Spot now and translates one formula later.
 
-    Starting it before parsing lets Spot's start-up overlap parsing and
-    grounding; :meth:`submit` hands it the formula and starts the clock of
-    the time limit.  :meth:`close` kills a child that was never used.
+    Starting it before parsing lets Spot's start-up overlap parsing;
+    :meth:`submit` sends the formula at once, so translation overlaps
+    grounding, and the time limit counts from when the child has it.  Use it
+    as a context manager (or call :meth:`close`): the child is killed on every
+    way out, including errors, Ctrl-C and SIGTERM (which the CLI turns into an
+    exception).  Should hrli itself be killed, the child dies with it.
     """
 
     def __init__(self) -> None:
         self.process = subprocess.Popen(
-            [sys.executable, "-c", _CHILD, str(MAX_AUTOMATON_PROPOSITIONS)],
+            [sys.executable, "-c", _CHILD, str(MAX_AUTOMATON_PROPOSITIONS), str(os.getpid())],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
         )
+        _LIVE.add(self.process)
         self.used = False
+
+    def __enter__(self) -> Translator:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
 
     def submit(
         self, formula: LTL, proposition_names: tuple[str, ...], timeout: float = 60.0
@@ -131,15 +207,29 @@ class Translator:
         """Translate ``formula``; the *i*-th proposition name becomes ``p<i>``."""
         if self.used:
             raise InternalError("a Translator translates one formula only")
+        timeout = check_timeout(timeout)
         self.used = True
         fresh = {name: f"p{i}" for i, name in enumerate(proposition_names)}
         text = to_spot(formula, fresh)
-        return PendingTranslation(self.process, text, {v: k for k, v in fresh.items()}, timeout)
+        pending = PendingTranslation(self.process, text, {v: k for k, v in fresh.items()}, timeout)
+        line = json.dumps({"formula": text, "timeout": timeout}) + "\n"
+        # A thread, so that a formula larger than the pipe's buffer does not
+        # block grounding while the child is still importing Spot.
+        threading.Thread(target=_send, args=(self.process, line), daemon=True).start()
+        return pending
 
     def close(self) -> None:
-        if not self.used and self.process.poll() is None:
-            self.process.kill()
-            self.process.communicate()
+        """Kill the child unless its result has been collected."""
+        _kill(self.process)
+
+
+def _send(process: subprocess.Popen[str], line: str) -> None:
+    try:
+        assert process.stdin is not None
+        process.stdin.write(line)
+        process.stdin.flush()
+    except (OSError, ValueError):
+        pass  # the child is gone; result() reports how it ended
 
 
 class PendingTranslation:
@@ -156,20 +246,31 @@ class PendingTranslation:
         self.formula = formula
         self.fresh_to_name = fresh_to_name
         self.timeout = timeout
-        self.started = time.monotonic()
+        self.submitted = time.monotonic()
+
+    def _timed_out(self) -> TranslationTimeout:
+        return TranslationTimeout(
+            f"Spot did not translate the robot's LTL formula within {self.timeout:g} s "
+            "(raise --ltl-timeout, or simplify the formula)"
+        )
 
     def result(self) -> ParityAutomaton:
-        remaining = max(self.timeout - (time.monotonic() - self.started), 0.01)
+        process = self.process
+        # The child enforces the limit itself (SIGALRM from when it read the
+        # formula); the parent only guards against a child that cannot run,
+        # with a margin for Spot's start-up.
+        margin = self.timeout + 30.0 - (time.monotonic() - self.submitted)
+        stdin, process.stdin = process.stdin, None  # keep the watched pipe open
         try:
-            out, err = self.process.communicate(self.formula, timeout=remaining)
+            out, err = process.communicate(timeout=max(margin, 1.0))
         except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.communicate()
-            raise TranslationTimeout(
-                f"Spot did not translate the robot's LTL formula within {self.timeout:g} s "
-                "(raise --ltl-timeout, or simplify the formula)"
-            ) from None
-        if self.process.returncode != 0:
+            raise self._timed_out() from None
+        finally:
+            process.stdin = stdin
+            _kill(process)
+        if process.returncode == -signal.SIGALRM:
+            raise self._timed_out()
+        if process.returncode != 0:
             last = err.strip().splitlines()[-1] if err.strip() else "no message"
             raise HrliError(f"Spot failed to translate the LTL formula: {last}")
         return _decode(json.loads(out), self.fresh_to_name, self.formula)
@@ -183,7 +284,12 @@ def start_translation(
     ``proposition_names`` fixes the fresh names: the *i*-th proposition of
     the task becomes ``p<i>``.
     """
-    return Translator().submit(formula, proposition_names, timeout)
+    translator = Translator()
+    try:
+        return translator.submit(formula, proposition_names, timeout)
+    except BaseException:
+        translator.close()
+        raise
 
 
 def translate(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import time
@@ -69,7 +70,7 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--ltl-timeout",
-        type=float,
+        type=_positive_seconds,
         default=60.0,
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
@@ -182,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--participant", metavar="ID")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=float, default=0.6, metavar="SECONDS")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
     p.set_defaults(run=cmd_play)
 
     p = sub.add_parser("replay", help="re-run a logged session and check it replays faithfully")
@@ -479,6 +480,26 @@ def cmd_examples(args: argparse.Namespace) -> int:
     written = copy_examples(args.dir, force=args.force)
     _say(args, f"hrli: copied {len(written)} files into {args.dir}")
     return EXIT_OK
+
+
+def _seconds(text: str, *, zero: bool) -> float:
+    """A finite number of seconds (``nan``, ``inf`` and negatives are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+        bound = "zero or more" if zero else "more than zero"
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds, {bound}: {text!r}")
+    return value
+
+
+def _positive_seconds(text: str) -> float:
+    return _seconds(text, zero=False)
+
+
+def _delay_seconds(text: str) -> float:
+    return _seconds(text, zero=True)
 
 
 def _alphas(text: str) -> list[float]:

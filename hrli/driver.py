@@ -188,7 +188,7 @@ def compile_files(
     ``on_warning`` receives PDDL warnings (sloppy but readable input); by
     default they go through Python's :mod:`warnings`.
     """
-    from hrli.compiler.automaton import Translator
+    from hrli.compiler.automaton import Translator, check_timeout
     from hrli.compiler.ground import build_state_graph
     from hrli.compiler.pddl import load_pddl
     from hrli.compiler.product import build_product
@@ -201,9 +201,10 @@ def compile_files(
     if task_path is None:
         raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
     timer = Timer()
-    # Spot starts in its own process now, so its start-up overlaps parsing.
-    translator = Translator()
-    try:
+    check_timeout(ltl_timeout)
+    # Spot starts in its own process now, so its start-up overlaps parsing;
+    # leaving the block kills it on every path (errors, Ctrl-C, SIGTERM).
+    with Translator() as translator:
         with timer.stage("parse"):
             domain, problem = load_pddl(*pddl_paths, on_warning=on_warning)
             task = load_task(task_path, domain, problem)
@@ -213,14 +214,12 @@ def compile_files(
         names = tuple(name for name, _ in propositions(task))
         with timer.stage("automaton"):
             pending = translator.submit(formula, names, ltl_timeout)
-    finally:
-        translator.close()
-    with timer.stage("ground"):
-        graph = build_state_graph(
-            domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
-        )
-    with timer.stage("automaton"):
-        automaton = pending.result()
+        with timer.stage("ground"):
+            graph = build_state_graph(
+                domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
+            )
+        with timer.stage("automaton"):
+            automaton = pending.result()
     with timer.stage("product"):
         product = build_product(graph, automaton, getattr(graph, "lose", None))
         game = product.game
