@@ -178,6 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--host", default="127.0.0.1")
+    p.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="another name the page may be reached by (the Host header is always checked; "
+        "with --host 0.0.0.0 this machine's names are allowed)",
+    )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
     p.add_argument("--participant", metavar="ID")
@@ -546,6 +554,7 @@ def cmd_play(args: argparse.Namespace) -> int:
             robot_delay=args.robot_delay,
             templates_json=args.templates,
             human_json=args.human_templates,
+            allow_hosts=args.allow_host,
         )
         or 0
     )

@@ -29,7 +29,9 @@ from __future__ import annotations
 import json
 import math
 import secrets
+import socket
 import sys
+from collections.abc import Sequence
 from importlib import resources
 from typing import Any
 from urllib.parse import parse_qsl
@@ -77,7 +79,7 @@ class BadRequest(Exception):
 async def read_fields(request: Request, allowed: set[str]) -> dict[str, str]:
     """The body's fields: urlencoded or a JSON object, small, no duplicates, known names."""
     length = request.headers.get("content-length")
-    if length is not None and (not length.isdigit() or int(length) > MAX_BODY):
+    if length is not None and (not _decimal(length) or int(length) > MAX_BODY):
         raise BadRequest("request body too large or malformed Content-Length")
     body = b""
     async for chunk in request.stream():
@@ -124,13 +126,18 @@ async def read_fields(request: Request, allowed: set[str]) -> dict[str, str]:
     return fields
 
 
+def _decimal(text: str) -> bool:
+    """ASCII digits only: ``str.isdigit`` also accepts "²" and "①", which ``int`` refuses."""
+    return text.isascii() and text.isdigit()
+
+
 def _int_field(fields: dict[str, str], name: str, required: bool = True) -> int | None:
     raw = fields.get(name)
     if raw is None:
         if required:
             raise BadRequest(f"missing field {name!r}")
         return None
-    if not raw.isdigit() or len(raw) > 9:
+    if not _decimal(raw) or len(raw) > 9:
         raise BadRequest(f"field {name!r} must be a non-negative integer")
     return int(raw)
 
@@ -256,10 +263,58 @@ class _Headers:
         await self.app(scope, receive, send_with_headers)
 
 
-def default_hosts(host: str, port: int) -> list[str]:
-    if host in ("0.0.0.0", "::", ""):
-        return ["*"]  # the user asked to serve the network; they choose to trust it
-    return sorted({host, "127.0.0.1", "localhost", "[::1]"})
+_WILDCARDS = ("0.0.0.0", "::", "")
+_LOOPBACK = ("127.0.0.1", "localhost", "[::1]")
+
+
+def _host_name(host: str) -> str:
+    """``host`` as it appears in a URL or a Host header (IPv6 literals in brackets)."""
+    return f"[{host}]" if ":" in host and not host.startswith("[") else host
+
+
+def server_url(host: str, port: int) -> str:
+    """The address to open: a wildcard bind is reached through the loopback."""
+    if host in _WILDCARDS:
+        host = "::1" if host == "::" else "127.0.0.1"
+    return f"http://{_host_name(host)}:{port}/"
+
+
+def machine_names() -> set[str]:
+    """This machine's host names and addresses, as a browser on the network names it."""
+    names: set[str] = set()
+    try:
+        hostname = socket.gethostname()
+        names |= {hostname, socket.getfqdn()}
+        for info in socket.getaddrinfo(hostname, None):
+            names.add(_host_name(str(info[4][0])))
+    except OSError:
+        pass
+    for family, probe in ((socket.AF_INET, "192.0.2.1"), (socket.AF_INET6, "2001:db8::1")):
+        # The address of the default route: connecting a UDP socket sends nothing.
+        try:
+            with socket.socket(family, socket.SOCK_DGRAM) as sock:
+                sock.connect((probe, 9))
+                names.add(_host_name(str(sock.getsockname()[0])))
+        except OSError:
+            pass
+    return {n.lower() for n in names if n}
+
+
+def default_hosts(host: str, port: int, allow: Sequence[str] = ()) -> list[str]:
+    """The names the Host header may carry (a defence against DNS rebinding).
+
+    Always the loopback names and ``host``; for a wildcard bind (``0.0.0.0``,
+    ``::``) also this machine's names and addresses, since a browser elsewhere
+    on the network uses one of those.  ``allow`` adds names (``--allow-host``),
+    e.g. a DNS alias or a reverse proxy's name.  The check is never switched
+    off: a page from another site that resolves its own name to this machine
+    still cannot drive the game (and would also lack the per-server token).
+    """
+    names = set(_LOOPBACK) | {_host_name(host).lower()} | {_host_name(a).lower() for a in allow}
+    if host in _WILDCARDS:
+        names |= machine_names()
+        names.discard("")
+    return sorted(names)
 
 
 def create_app(

@@ -8,7 +8,7 @@ import socket
 import sys
 import threading
 import webbrowser
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import IO, Any
 
 from hrli.errors import HrliError
@@ -148,6 +148,7 @@ def main_play(
     templates_json: str | None = None,
     human_json: str | None = None,
     window: int | None = 100,
+    allow_hosts: Sequence[str] = (),
 ) -> int:
     """``hrli play DOMAIN PROBLEM TASK``: serve the game on ``host:port`` until Ctrl-C.
 
@@ -157,7 +158,7 @@ def main_play(
     try:
         import uvicorn
 
-        from hrli.runtime.play.app import create_app, default_hosts
+        from hrli.runtime.play.app import create_app, default_hosts, server_url
     except ImportError as exc:
         raise HrliError(
             f"hrli play needs starlette and uvicorn ({exc.name} is missing): "
@@ -174,10 +175,10 @@ def main_play(
     title = os.path.basename(os.path.dirname(os.path.abspath(domain))) if domain else (
         os.path.basename(templates_json or "game")
     )
-    app = create_app(session, title=title, allowed_hosts=default_hosts(host, port))
+    app = create_app(session, title=title, allowed_hosts=default_hosts(host, port, allow_hosts))
     config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
     server = uvicorn.Server(config)
-    url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{port}/"
+    url = server_url(host, port)
     print(f"hrli play: serving {title} on {url} (Ctrl-C to stop)", file=sys.stderr)
     if log_dir is not None:
         print(f"hrli play: logging to {os.path.abspath(log_dir)}", file=sys.stderr)

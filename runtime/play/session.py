@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 import threading
@@ -216,7 +217,7 @@ class PlaySession:
             check_same_game(robot, human)
         if not 0.0 <= alpha <= 1.0:
             raise HrliError(f"alpha must lie in [0, 1], not {alpha}")
-        if robot_delay < 0:
+        if not (math.isfinite(robot_delay) and robot_delay >= 0):
             raise HrliError(f"the robot's delay must be non-negative, not {robot_delay}")
         self.t = robot
         self.ht = human
