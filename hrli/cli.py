@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import time
@@ -69,7 +70,7 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--ltl-timeout",
-        type=float,
+        type=_positive_seconds,
         default=60.0,
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
@@ -177,18 +178,42 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--host", default="127.0.0.1")
+    p.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="another name the page may be reached by (the Host header is always checked; "
+        "with --host 0.0.0.0 this machine's names are allowed)",
+    )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
     p.add_argument("--participant", metavar="ID")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=float, default=0.6, metavar="SECONDS")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
     p.set_defaults(run=cmd_play)
 
-    p = sub.add_parser("replay", help="re-run a logged session and check it replays faithfully")
-    p.add_argument("log", metavar="LOG")
-    p.add_argument("--templates", metavar="JSON")
-    p.add_argument("--plot", metavar="PNG")
+    p = sub.add_parser(
+        "replay",
+        help="re-run a logged session and check it replays faithfully",
+        description="Recompute every field of a log written by simulate --log, experiment "
+        "--events or play, with a fresh controller, and report every disagreement (exit 1). "
+        "The summary printed is the recomputed one.",
+    )
+    p.add_argument("log", metavar="LOG", help="an hrli-events log (JSON lines)")
+    p.add_argument(
+        "--templates",
+        metavar="JSON",
+        help="the robot's templates file (default: the one the log names, beside the log; "
+        "its SHA-256 must match the log's)",
+    )
+    p.add_argument(
+        "--human-templates",
+        metavar="JSON",
+        help="the human's templates file, to check the human's goal (default: as the log names)",
+    )
+    p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
     p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
@@ -496,6 +521,26 @@ def cmd_examples(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _seconds(text: str, *, zero: bool) -> float:
+    """A finite number of seconds (``nan``, ``inf`` and negatives are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+        bound = "zero or more" if zero else "more than zero"
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds, {bound}: {text!r}")
+    return value
+
+
+def _positive_seconds(text: str) -> float:
+    return _seconds(text, zero=False)
+
+
+def _delay_seconds(text: str) -> float:
+    return _seconds(text, zero=True)
+
+
 def _alphas(text: str) -> list[float]:
     try:
         values = [float(x) for x in text.split(",") if x.strip()]
@@ -540,15 +585,23 @@ def cmd_play(args: argparse.Namespace) -> int:
             robot_delay=args.robot_delay,
             templates_json=args.templates,
             human_json=args.human_templates,
+            allow_hosts=args.allow_host,
         )
         or 0
     )
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hrli.runtime.play import main_replay
+    from hrli.runtime.replay import main_replay
 
-    return int(main_replay(args.log, templates=args.templates, plot=args.plot))
+    return int(
+        main_replay(
+            args.log,
+            templates=args.templates,
+            human_templates=args.human_templates,
+            plot=args.plot,
+        )
+    )
 
 
 # ---------------------------------------------------------------------------
