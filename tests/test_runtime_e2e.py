@@ -12,7 +12,8 @@ from collections.abc import Callable
 
 import pytest
 
-from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, simulate
+from hrli.runtime.readings import Recipe, SoupSpec
+from hrli.runtime.simulate import SoupsDelivered, simulate
 
 
 def test_gridworld_robot_goal_met_repeatedly(compiled_gridworld: tuple[str, str]) -> None:
