@@ -122,8 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
         "HOA (spot-state-player 1 = robot) format.",
     )
     p.add_argument("game", metavar="GAME")
-    p.add_argument("-o", "--output", metavar="JSON", help="templates file (default: stdout)")
+    p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    _solver_argument(p)
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -411,9 +412,24 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _solver_argument(p: argparse.ArgumentParser) -> None:
+    """``--solver``: its choices and its help come from the one registry."""
+    from hrli.solver.registry import SOLVERS
+
+    lines = "; ".join(f"{i} ({SOLVERS[i].kind}): {SOLVERS[i].description}" for i in sorted(SOLVERS))
+    p.add_argument(
+        "--solver",
+        choices=sorted(SOLVERS),
+        default="cosmo",
+        metavar="NAME",
+        help="a templates solver writes the templates file, a zero-sum solver only the "
+        f"winning regions (default: cosmo). Solvers: {lines}",
+    )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from hrli.compiler.export import dumps, templates_document, write_atomic
-    from hrli.solver.templates import synthesize
+    from hrli.solver.registry import SOLVERS
 
     fmt = args.format
     if fmt == "auto":
@@ -430,14 +446,33 @@ def cmd_solve(args: argparse.Namespace) -> int:
             args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
         )
     parsed = time.perf_counter()
-    pair = synthesize(game)
+    result = SOLVERS[args.solver].factory().solve(game)
     solved = time.perf_counter()
+    timings = None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed}
+    pair = result.templates
+    if pair is None:  # a zero-sum solver: the regions, as oink prints them
+        ids = game.ids if game.ids is not None else range(game.n)
+        regions = {
+            "format": "hrli-regions",
+            "version": 1,
+            "solver": args.solver,
+            "source": {"kind": fmt, "game": args.game},
+            "initial_vertex": int(ids[game.initial]) if game.n else None,
+            "winning_regions": {
+                who: sorted(int(ids[v]) for v in range(game.n) if wins[v])
+                for who, wins in (("robot", result.robot_wins), ("human", result.human_wins))
+            },
+        }
+        if timings is not None:
+            regions["timings"] = timings
+        write_atomic(args.output or "-", dumps(regions))
+        return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
     doc = templates_document(
         game,
         pair,
         source={"kind": fmt, "game": args.game},
         stats={"vertices": game.n, "edges": game.m},
-        timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
+        timings=timings,
     )
     text = dumps(doc)
     write_atomic(args.output or "-", text)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import GRID, PDDL_CORPUS, ROOT
+from conftest import GAMES, GRID, PDDL_CORPUS, ROOT
 
 from hrli.cli import compile_main, main
 
@@ -147,3 +147,35 @@ def test_dump_shows_each_stage() -> None:
     assert "automaton: 1 states" in out
     assert "priorities [1, 2]" in out
     assert "cooperative region 6799 of 6799" in out and "robot wins alone from 0" in out
+
+
+def test_solve_with_a_zero_sum_solver_prints_the_regions(tmp_path: Path) -> None:
+    # tiny.pg by hand: vertex 0 (robot, priority 2) can loop on itself, so the
+    # robot wins there; vertex 1 (human, priority 1) loops on itself, so the
+    # human wins there.
+    out = tmp_path / "regions.json"
+    proc = hrli("solve", str(GAMES / "tiny.pg"), "--solver", "zielonka", "-o", str(out),
+                "--no-timings")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "hrli-regions" and doc["solver"] == "zielonka"
+    assert doc["winning_regions"] == {"robot": [0], "human": [1]}
+    assert doc["initial_vertex"] == 0
+
+
+def test_solver_choices_and_help_come_from_the_registry(tmp_path: Path) -> None:
+    from hrli.solver.registry import SOLVERS
+
+    helped = hrli("solve", "--help")
+    assert helped.returncode == 0
+    text = " ".join(helped.stdout.split())
+    for info in SOLVERS.values():
+        assert f"{info.id} ({info.kind})" in text
+    wrong = hrli("solve", str(GAMES / "tiny.pg"), "--solver", "nope")
+    assert wrong.returncode == 2 and "invalid choice" in wrong.stderr
+    # the default is the templates solver: the same file as naming it
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert hrli("solve", str(GAMES / "tiny.pg"), "-o", str(a), "--no-timings").returncode == 0
+    assert hrli("solve", str(GAMES / "tiny.pg"), "--solver", "cosmo", "-o", str(b),
+                "--no-timings").returncode == 0
+    assert a.read_bytes() == b.read_bytes() and '"templates"' in a.read_text()
