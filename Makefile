@@ -37,7 +37,7 @@ browser:
 	fi
 
 lint: $(STAMP)
-	$(BIN)/ruff check hrli compiler solver runtime grammars envs tests bench
+	$(BIN)/ruff check hrli compiler solver runtime grammars domains envs tests bench
 	$(BIN)/python tools/typecheck.py
 
 bench: $(STAMP)

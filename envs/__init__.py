@@ -1,15 +1,17 @@
-"""Bridges from the templates file to the runtimes where robots and learners live.
+"""Bridges from hrli's runtime to simulators, robots and learners (package ``hrli.envs``).
 
+* :mod:`hrli.envs.overcooked` — the robot in Overcooked-AI's own simulator
+  (extra ``overcooked``; docs/overcooked-ai.md).
 * :class:`TemplateEnv` (module :mod:`hrli.envs.aec`) — a PettingZoo AEC
   environment: the robot and the human take turns on the game of a templates
   file, with action masks from their templates (extra ``pettingzoo``).
 * :mod:`hrli.envs.ros` — the ROS 2 node ``hrli_robot`` behind ``hrli ros``
   (extra ``ros``).
 
-Both drive :class:`hrli.Controller` and read nothing but the templates
+Each drives :class:`hrli.Controller` and reads nothing but the templates
 contract: this package imports only ``hrli.runtime``, ``hrli.errors`` and
 ``hrli.fileio``.  Their third-party libraries are imported on first use, so
-``import hrli.envs`` works without either extra; a missing extra raises
+``import hrli.envs`` works without any extra; a missing extra raises
 :class:`MissingExtra`, which names the ``pip install`` line.  See
 docs/runtime.md, sections "PettingZoo" and "ROS 2".
 """

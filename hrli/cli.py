@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import time
@@ -34,7 +35,8 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         "files",
         nargs="+",
         metavar="FILE",
-        help="domain.pddl and problem.pddl (or one file with both), then task.ltl",
+        help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
+        "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
     p.add_argument(
         "-o",
@@ -68,7 +70,7 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--ltl-timeout",
-        type=float,
+        type=_positive_seconds,
         default=60.0,
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
@@ -120,8 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
         "HOA (spot-state-player 1 = robot) format.",
     )
     p.add_argument("game", metavar="GAME")
-    p.add_argument("-o", "--output", metavar="JSON", help="templates file (default: stdout)")
+    p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    _solver_argument(p)
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -176,18 +179,42 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--host", default="127.0.0.1")
+    p.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="another name the page may be reached by (the Host header is always checked; "
+        "with --host 0.0.0.0 this machine's names are allowed)",
+    )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
     p.add_argument("--participant", metavar="ID")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=float, default=0.6, metavar="SECONDS")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
     p.set_defaults(run=cmd_play)
 
-    p = sub.add_parser("replay", help="re-run a logged session and check it replays faithfully")
-    p.add_argument("log", metavar="LOG")
-    p.add_argument("--templates", metavar="JSON")
-    p.add_argument("--plot", metavar="PNG")
+    p = sub.add_parser(
+        "replay",
+        help="re-run a logged session and check it replays faithfully",
+        description="Recompute every field of a log written by simulate --log, experiment "
+        "--events or play, with a fresh controller, and report every disagreement (exit 1). "
+        "The summary printed is the recomputed one.",
+    )
+    p.add_argument("log", metavar="LOG", help="an hrli-events log (JSON lines)")
+    p.add_argument(
+        "--templates",
+        metavar="JSON",
+        help="the robot's templates file (default: the one the log names, beside the log; "
+        "its SHA-256 must match the log's)",
+    )
+    p.add_argument(
+        "--human-templates",
+        metavar="JSON",
+        help="the human's templates file, to check the human's goal (default: as the log names)",
+    )
+    p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
     p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
@@ -226,6 +253,18 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("every-skip", "repeat-skip", "lasso"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
+    p.add_argument(
+        "--domains",
+        metavar="DIR",
+        help="read the scenario files from DIR, a copy made with 'hrli examples DIR' "
+        "(default: the bundled domains)",
+    )
+    p.add_argument(
+        "--layout",
+        metavar="LAYOUT",
+        help="overcooked: play the scenarios on this Overcooked-AI layout (a bundled name or "
+        "a .layout file) in Overcooked-AI's simulator (docs/overcooked-ai.md)",
+    )
     p.set_defaults(run=cmd_experiment)
 
     p = sub.add_parser(
@@ -243,6 +282,22 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="ARG", help="the rest are ROS's own arguments, e.g. "
                    "--ros-args -r __ns:=/arm (a namespace for every topic)")
     p.set_defaults(run=cmd_ros)
+
+    from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
+
+    add_overcooked_parsers(sub)
+
+    p = sub.add_parser(
+        "examples",
+        help="copy the bundled domains into a directory, for editing",
+        description="Copy every bundled domain (PDDL domain, problems, tasks) into "
+        "DIR/<name>/. The copy is used like the original: 'hrli compile DIR/gridworld'.",
+    )
+    p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
+    p.add_argument("--list", action="store_true", help="list the bundled names instead")
+    p.add_argument("--force", action="store_true", help="overwrite files that differ")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(run=cmd_examples)
     return parser
 
 
@@ -279,6 +334,8 @@ def _say(args: argparse.Namespace, text: str) -> None:
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
+    stem = _name_stem(args.files)
+    args.files = _inputs(args.files)
     pddl, task_path = split_inputs(tuple(args.files))
     if args.check:
         return _check(pddl, task_path)
@@ -300,7 +357,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     )
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
-    out = args.output or (Path(task_path).stem + ".templates.json")
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
     write_atomic(out, text)
     if args.hoa:
         write_atomic(args.hoa, game_to_hoa(result.game))
@@ -371,9 +428,24 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _solver_argument(p: argparse.ArgumentParser) -> None:
+    """``--solver``: its choices and its help come from the one registry."""
+    from hrli.solver.registry import SOLVERS
+
+    lines = "; ".join(f"{i} ({SOLVERS[i].kind}): {SOLVERS[i].description}" for i in sorted(SOLVERS))
+    p.add_argument(
+        "--solver",
+        choices=sorted(SOLVERS),
+        default="cosmo",
+        metavar="NAME",
+        help="a templates solver writes the templates file, a zero-sum solver only the "
+        f"winning regions (default: cosmo). Solvers: {lines}",
+    )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from hrli.compiler.export import dumps, templates_document, write_atomic
-    from hrli.solver.templates import synthesize
+    from hrli.solver.registry import SOLVERS
 
     fmt = args.format
     if fmt == "auto":
@@ -390,14 +462,33 @@ def cmd_solve(args: argparse.Namespace) -> int:
             args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
         )
     parsed = time.perf_counter()
-    pair = synthesize(game)
+    result = SOLVERS[args.solver].factory().solve(game)
     solved = time.perf_counter()
+    timings = None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed}
+    pair = result.templates
+    if pair is None:  # a zero-sum solver: the regions, as oink prints them
+        ids = game.ids if game.ids is not None else range(game.n)
+        regions = {
+            "format": "hrli-regions",
+            "version": 1,
+            "solver": args.solver,
+            "source": {"kind": fmt, "game": args.game},
+            "initial_vertex": int(ids[game.initial]) if game.n else None,
+            "winning_regions": {
+                who: sorted(int(ids[v]) for v in range(game.n) if wins[v])
+                for who, wins in (("robot", result.robot_wins), ("human", result.human_wins))
+            },
+        }
+        if timings is not None:
+            regions["timings"] = timings
+        write_atomic(args.output or "-", dumps(regions))
+        return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
     doc = templates_document(
         game,
         pair,
         source={"kind": fmt, "game": args.game},
         stats={"vertices": game.n, "edges": game.m},
-        timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
+        timings=timings,
     )
     text = dumps(doc)
     write_atomic(args.output or "-", text)
@@ -416,7 +507,7 @@ def _looks_like_hoa(path: str) -> bool:
 def cmd_dump(args: argparse.Namespace) -> int:
     from hrli.dump import dump
 
-    return dump(tuple(args.files), args.until, sys.stdout, args.sample)
+    return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -428,12 +519,20 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from hrli.runtime.simulate import main_simulate
 
+    args.files = _inputs(args.files)
     return int(main_simulate(args) or 0)
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
+    if args.layout is not None:
+        from hrli.overcooked_cli import cmd_experiment_layout
+
+        return cmd_experiment_layout(args)
+
+    args.root = args.domains or str(root())
     return main_experiment_cli(args)
 
 
@@ -442,6 +541,62 @@ def cmd_ros(args: argparse.Namespace) -> int:
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
     return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
+
+
+def _name_stem(files: Sequence[str]) -> str | None:
+    """``overcooked-compatible`` for ``overcooked:compatible``: the default output's name."""
+    from hrli.domains import is_name
+
+    for arg in files:
+        if is_name(arg):
+            return arg.replace(":", "-").replace("@", "-")
+        if Path(arg).is_dir():
+            return Path(arg).resolve().name
+    return None
+
+
+def _inputs(files: Sequence[str]) -> list[str]:
+    """Input arguments with bundled domain names (and domain directories) expanded."""
+    from hrli.domains import expand_inputs
+
+    return expand_inputs(files)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    from hrli.domains import bundled, copy_examples
+
+    if args.list:
+        for name, domain in bundled().items():
+            tasks = ", ".join(f"{name}:{t}" if t else name for t in sorted(domain.tasks))
+            problems = ", ".join(f"@{p}" for p in sorted(domain.problems) if p)
+            more = f"; problems {problems}" if problems else ""
+            print(f"{name}: tasks {tasks or '(none)'}{more}")
+        return EXIT_OK
+    if args.dir is None:
+        raise HrliError("hrli examples needs a target directory (or --list)")
+    written = copy_examples(args.dir, force=args.force)
+    _say(args, f"hrli: copied {len(written)} files into {args.dir}")
+    return EXIT_OK
+
+
+def _seconds(text: str, *, zero: bool) -> float:
+    """A finite number of seconds (``nan``, ``inf`` and negatives are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+        bound = "zero or more" if zero else "more than zero"
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds, {bound}: {text!r}")
+    return value
+
+
+def _positive_seconds(text: str) -> float:
+    return _seconds(text, zero=False)
+
+
+def _delay_seconds(text: str) -> float:
+    return _seconds(text, zero=True)
 
 
 def _alphas(text: str) -> list[float]:
@@ -467,7 +622,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.files:
         from hrli.driver import split_inputs
 
-        pddl, task = split_inputs(tuple(args.files))
+        pddl, task = split_inputs(tuple(_inputs(args.files)))
         if task is None:
             raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
         domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)
@@ -488,15 +643,23 @@ def cmd_play(args: argparse.Namespace) -> int:
             robot_delay=args.robot_delay,
             templates_json=args.templates,
             human_json=args.human_templates,
+            allow_hosts=args.allow_host,
         )
         or 0
     )
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hrli.runtime.play import main_replay
+    from hrli.runtime.replay import main_replay
 
-    return int(main_replay(args.log, templates=args.templates, plot=args.plot))
+    return int(
+        main_replay(
+            args.log,
+            templates=args.templates,
+            human_templates=args.human_templates,
+            plot=args.plot,
+        )
+    )
 
 
 # ---------------------------------------------------------------------------

@@ -31,7 +31,7 @@ import math
 import os
 import random
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,13 +39,11 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
     CompileFn,
-    GoalSpec,
-    Recipe,
     RunResult,
     SoupsDelivered,
-    SoupSpec,
     compile_to_file,
     default_compile_fn,
     simulate,
@@ -60,7 +58,9 @@ MAX_WORKERS = 2  # the machine is shared: never more than two processes
 class Scenario:
     """One row of an experiment: the PDDL files and how to read its outcomes.
 
-    Paths are relative to the repository root.  ``soup`` set: the metrics
+    Paths are relative to the directory of the domains (the bundled ones,
+    package ``hrli.domains``, or a copy made with ``hrli examples``), which
+    the caller passes as ``root``.  ``soup`` set: the metrics
     are % of delivered soups meeting each recipe and runs stop after
     ``soups`` deliveries; ``soup`` None: the metrics are the % of moves that
     reach a goal of each task (``robot_goal``/``human_goal``).
@@ -76,12 +76,12 @@ class Scenario:
     description: str = ""
 
 
-_OC = "domains/overcooked"
+_OC = "overcooked"
 _SHOW = {"==": "=", ">=": ">=", "<=": "<="}
 
 
 def _overcooked(name: str, robot: Recipe, human: Recipe) -> Scenario:
-    """One Table I scenario: ``domains/overcooked/task-<name>.ltl`` on the cramped room."""
+    """One Table I scenario: ``overcooked/task-<name>.ltl`` on the cramped room."""
     return Scenario(
         name,
         f"{_OC}/domain.pddl",
@@ -97,9 +97,9 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
     "gridworld": (
         Scenario(
             "gridworld",
-            "domains/gridworld/domain.pddl",
-            "domains/gridworld/problem.pddl",
-            "domains/gridworld/task.ltl",
+            "gridworld/domain.pddl",
+            "gridworld/problem.pddl",
+            "gridworld/task.ltl",
             description="robot G F (adj & major), human G F diag (paper, Example 3)",
         ),
     ),
@@ -112,8 +112,18 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
 }
 
 
-def repo_root() -> Path:
-    return Path(__file__).resolve().parents[1]
+def scenario_for_task(task: str | os.PathLike[str]) -> Scenario | None:
+    """The scenario whose task file ``task`` is, wherever the domains live.
+
+    Matched on the domain directory and file name (``overcooked/task-compatible.ltl``),
+    so the bundled files and a copy made with ``hrli examples`` are both recognised.
+    """
+    tail = Path(os.path.realpath(task)).parts[-2:]
+    for scenarios in EXPERIMENTS.values():
+        for scen in scenarios:
+            if Path(scen.task).parts[-2:] == tail:
+                return scen
+    return None
 
 
 # ------------------------------------------------------------------ jobs
@@ -240,14 +250,19 @@ def _run_job(job: Job) -> RunRow:
         human_progress=job.human_progress,
         live_rule=job.live_rule,
     )
+    return run_row(job, result)
+
+
+def run_row(job: Job, result: RunResult) -> RunRow:
+    """What a worker sends back for one run: its summary and sampled time series."""
     return RunRow(
-        scen.name,
+        job.scenario.name,
         job.variant,
         job.alpha,
         job.run,
         job.seed,
         result.summary(),
-        _series(result, scen, job.max_moves, job.stride),
+        _series(result, job.scenario, job.max_moves, job.stride),
     )
 
 
@@ -390,7 +405,8 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
     """``hrli experiment NAME --out DIR --runs N --max-moves M --workers W`` (a Namespace).
 
     Optional attributes: ``alphas``, ``seed``, ``window``, ``comply``,
-    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``.  PDDL is
+    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``, ``root``
+    (the directory of the domains; the CLI passes the bundled one).  PDDL is
     compiled with ``hrli.driver.compile_files`` unless ``compile_fn`` is given.
     """
     kwargs: dict[str, Any] = {}
@@ -407,6 +423,7 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
         "scenarios",
         "soups",
         "live_rule",
+        "root",
     ):
         value = getattr(ns, key, None)
         if value is not None:
@@ -440,6 +457,7 @@ def main_experiment(
     root: str | os.PathLike[str] | None = None,
     table: Mapping[str, Sequence[Scenario]] | None = None,
     log: IO[str] | None = None,
+    runner: Callable[[Job], RunRow] | None = None,
 ) -> ExperimentResult:
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
@@ -451,7 +469,10 @@ def main_experiment(
     returns the exit code).
     ``progress``/``human_progress`` set the optional bias of robot and
     human towards their own live-group edges (0, the default, is the
-    paper's uniform choice; see docs/runtime.md).
+    paper's uniform choice; see docs/runtime.md).  ``runner`` plays one
+    run (a picklable function of a :class:`Job`; default: the turn-based
+    simulation, hrli.runtime.simulate); the Overcooked-AI bridge passes one
+    that plays the run in Overcooked-AI's simulator.
     """
     if isinstance(name, argparse.Namespace):
         # The CLI hands its Namespace over; see main_experiment_cli.
@@ -474,7 +495,7 @@ def main_experiment(
         raise HrliError("every alpha must lie in [0, 1]")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    base = Path(root) if root is not None else repo_root()
+    base = Path(root) if root is not None else None
     if log is None:
         log = sys.stderr
 
@@ -486,6 +507,10 @@ def main_experiment(
         if compile_fn is None:
             raise HrliError(
                 f"scenario {scen.name!r} has no compiled files and no compile function was given"
+            )
+        if base is None:
+            raise HrliError(
+                f"scenario {scen.name!r}: to compile it, give root, the directory of the domains"
             )
         paths = []
         for objective in ("robot", "human"):
@@ -530,19 +555,19 @@ def main_experiment(
                         )
                     )
     print(f"{name}: {len(jobs)} runs on {min(workers, MAX_WORKERS)} worker(s)", file=log)
-    rows = _execute(jobs, workers)
+    rows = _execute(jobs, workers, runner or _run_job)
     written = write_outputs(name, chosen, rows, out, figures=figures)
     for key, path in sorted(written.items()):
         print(f"wrote {key}: {path}", file=log)
     return ExperimentResult(out, rows, written)
 
 
-def _execute(jobs: list[Job], workers: int) -> list[RunRow]:
+def _execute(jobs: list[Job], workers: int, runner: Callable[[Job], RunRow]) -> list[RunRow]:
     workers = max(1, min(workers, MAX_WORKERS))
     if workers == 1 or len(jobs) < 2:
-        return [_run_job(j) for j in jobs]
+        return [runner(j) for j in jobs]
     # Jobs are ordered by scenario, so with contiguous chunks each worker loads
     # a scenario's two files once (hrli.runtime.simulate caches them by path).
     chunk = max(1, len(jobs) // (workers * 8))
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run_job, jobs, chunksize=chunk))
+        return list(pool.map(runner, jobs, chunksize=chunk))
