@@ -263,10 +263,16 @@ def run_node(
     String = std_msgs.String
 
     ctrl = Controller(templates, alpha=alpha, seed=seed)
-    rclpy.init(args=["hrli_robot", *ros_args])
+    try:
+        rclpy.init(args=["hrli_robot", *ros_args])
+    except Exception as exc:  # rclpy's RCLError: bad --ros-args, no middleware
+        raise HrliError(f"ROS 2 did not start: {exc}") from None
     node = None
     try:
-        node = node_mod.Node(NODE_NAME)
+        try:
+            node = node_mod.Node(NODE_NAME)
+        except Exception as exc:  # e.g. a namespace that is not a valid name
+            raise HrliError(f"ROS 2 did not start node {NODE_NAME}: {exc}") from None
         log = node.get_logger()
         bridge = RobotBridge(ctrl, log=log.error)
         latched = qos.QoSProfile(

@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import random
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,30 +29,21 @@ from pettingzoo.test import api_test  # noqa: E402
 from hrli.envs import TemplateEnv  # noqa: E402
 from hrli.envs.render import BLUE, RED, TILE  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
-GRID = ROOT / "domains" / "gridworld"
-OC = ROOT / "domains" / "overcooked"
 
-
-def _compile(*paths: Path, objective: str = "robot") -> Any:
-    result = hrli.compile(*map(str, paths), objective=objective)
-    return hrli.load(json.loads(result.to_json(timings=False)))
+@pytest.fixture(scope="module")
+def grid(compiled_gridworld: tuple[str, str]) -> Any:
+    return hrli.load(compiled_gridworld[0])
 
 
 @pytest.fixture(scope="module")
-def grid() -> Any:
-    return _compile(GRID / "domain.pddl", GRID / "problem.pddl", GRID / "task.ltl")
+def grid_human(compiled_gridworld: tuple[str, str]) -> Any:
+    return hrli.load(compiled_gridworld[1])
 
 
 @pytest.fixture(scope="module")
-def grid_human() -> Any:
-    return _compile(GRID / "domain.pddl", GRID / "problem.pddl", GRID / "task.ltl",
-                    objective="human")
-
-
-@pytest.fixture(scope="module")
-def kitchen() -> Any:
-    return _compile(OC / "domain.pddl", OC / "problem.pddl", OC / "task-compatible.ltl")
+def kitchen(compile_domain: Any) -> Any:
+    """The Overcooked kitchen (the small problem, compiled once per run for several tests)."""
+    return hrli.load(compile_domain("overcooked", "problem-small.pddl", "task-compatible.ltl")[0])
 
 
 def _api_test(env: TemplateEnv, cycles: int = 300) -> None:

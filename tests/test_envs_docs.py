@@ -3,18 +3,15 @@ test_ros_node.py, beside the node it talks to)."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-
-import hrli
+from conftest import ROOT
 
 pytest.importorskip("pettingzoo", reason="PettingZoo (extra 'pettingzoo') is not installed")
-
-ROOT = Path(__file__).resolve().parent.parent
-GRID = ROOT / "domains" / "gridworld"
 
 
 def _snippet(name: str) -> str:
@@ -23,12 +20,10 @@ def _snippet(name: str) -> str:
     return block.split("```python\n", 1)[1].split("```", 1)[0]
 
 
-def test_the_ten_line_pettingzoo_loop(tmp_path: Path) -> None:
+def test_the_ten_line_pettingzoo_loop(tmp_path: Path, compiled_gridworld: tuple[str, str]) -> None:
     code = _snippet("pettingzoo-loop")
     assert len(code.strip().splitlines()) <= 10
-    result = hrli.compile(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"),
-                          str(GRID / "task.ltl"))
-    (tmp_path / "gridworld.templates.json").write_text(result.to_json(timings=False))
+    shutil.copy(compiled_gridworld[0], tmp_path / "gridworld.templates.json")
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr

@@ -17,17 +17,10 @@ import pytest
 import hrli
 from hrli.envs.ros import FEEDBACK, ROBOT_ACTION, STATE, RobotBridge
 
-ROOT = Path(__file__).resolve().parent.parent
-GRID = ROOT / "domains" / "gridworld"
-
 
 @pytest.fixture(scope="module")
-def grid_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    result = hrli.compile(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"),
-                          str(GRID / "task.ltl"))
-    path = tmp_path_factory.mktemp("bridge") / "gridworld.json"
-    path.write_text(result.to_json(timings=False))
-    return path
+def grid_file(compiled_gridworld: tuple[str, str]) -> Path:
+    return Path(compiled_gridworld[0])
 
 
 @pytest.fixture(scope="module")

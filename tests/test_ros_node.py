@@ -1,6 +1,7 @@
 """``hrli ros`` across processes: the node in one child process, a test player in another.
 
-Both run with a private ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=
+Both run with a private ``ROS_DOMAIN_ID`` (the node in a namespace, so that every
+name it uses is shown to be relative) and ``ROS_AUTOMATIC_DISCOVERY_RANGE=
 LOCALHOST`` (no traffic leaves the machine, no other ROS graph is seen).  The
 player (tests/ros_player.py) talks only through the topics; this process
 never initialises ROS.  What it received is then checked against a
@@ -24,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import ROOT
 
 import hrli
 
@@ -32,19 +34,13 @@ pytest.importorskip("std_msgs.msg", reason="the ROS 2 wheels (extra 'ros') are n
 
 from hrli.envs.ros import RobotBridge  # noqa: E402 (after the skip: it needs no ROS itself)
 
-ROOT = Path(__file__).resolve().parent.parent
-GRID = ROOT / "domains" / "gridworld"
 PLAYER = Path(__file__).resolve().parent / "ros_player.py"
 START_TIMEOUT = 30.0
 
 
 @pytest.fixture(scope="module")
-def grid_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    result = hrli.compile(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"),
-                          str(GRID / "task.ltl"))
-    path = tmp_path_factory.mktemp("ros") / "gridworld.json"
-    path.write_text(result.to_json(timings=False))
-    return path
+def grid_file(compiled_gridworld: tuple[str, str]) -> Path:
+    return Path(compiled_gridworld[0])
 
 
 def _ros_env(tmp_path: Path, offset: int) -> dict[str, str]:
@@ -137,9 +133,12 @@ def test_fifty_moves_through_the_topics(grid_file: Path, node_factory: Any) -> N
                     if a not in local.available())
     bad = ["((place-red", "", "(place-red c11))", "x" * 5000, "(place-red\x00 c11)",
            "(fly-to c99)", not_here, _robot_action_of_file(t)]
-    node, env = node_factory([str(grid_file), "--alpha", "0", "--seed", "5"])
+    # In a namespace: every topic and the parameter service are relative names.
+    ns = ["--ros-args", "-r", "__ns:=/arm"]
+    node, env = node_factory([str(grid_file), "--alpha", "0", "--seed", "5", *ns])
+    assert "listening on /arm/hrli/human_action" in node.stderr()
     out = _play(env, ["--moves", "50", "--seed", "3", "--alpha-at", "30", "--new-alpha", "1.0",
-                      "--bad", json.dumps(bad)])
+                      "--bad", json.dumps(bad), *ns])
     log = out["log"]
     assert node.stop() == 0, node.stderr()
 
@@ -195,14 +194,6 @@ def test_fifty_moves_through_the_topics(grid_file: Path, node_factory: Any) -> N
     assert states[max(states)]["alpha"] == 1.0
 
 
-def test_a_namespace_moves_every_topic(grid_file: Path, node_factory: Any) -> None:
-    node, env = node_factory([str(grid_file), "--seed", "1", "--ros-args", "-r", "__ns:=/arm"],
-                             offset=1)
-    assert "listening on /arm/hrli/human_action" in node.stderr()
-    out = _play(env, ["--moves", "3", "--ros-args", "-r", "__ns:=/arm"])
-    assert sum(e["topic"] == "robot_action" for e in out["log"]) == 3
-
-
 def _snippet(name: str) -> str:
     text = (ROOT / "docs" / "runtime.md").read_text()
     block = text.split(f"<!-- snippet: {name} -->", 1)[1]
@@ -216,6 +207,7 @@ def test_the_ten_line_client_of_the_docs(grid_file: Path, node_factory: Any,
     code = _snippet("ros-client")
     assert len(code.strip().splitlines()) <= 12
     node, env = node_factory([str(grid_file), "--seed", "2"], offset=2)
+    assert "listening on /hrli/human_action" in node.stderr()  # the default namespace
     out_path = tmp_path / "client.out"
     with open(out_path, "w") as out:
         client = subprocess.Popen([sys.executable, "-c", code], env=env, cwd=tmp_path,
@@ -239,3 +231,12 @@ def test_the_ten_line_client_of_the_docs(grid_file: Path, node_factory: Any,
     robot_actions = {t.action[e] for e in range(t.n_edges) if t.owner[t.source[e]] == 0}
     assert all(x.removeprefix("execute ") in robot_actions for x in lines)
     assert node.stop() == 0
+
+
+def test_bad_ros_arguments_are_a_user_error(grid_file: Path, tmp_path: Path) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "hrli", "ros", str(grid_file), "--ros-args", "-r", "bad remap"],
+        env=_ros_env(tmp_path, 3), capture_output=True, text=True, timeout=60,
+    )
+    assert out.returncode == 2, out.stderr
+    assert "hrli: ROS 2 did not start" in out.stderr and "Traceback" not in out.stderr
