@@ -4,7 +4,7 @@ Each model is compiled in a fresh process (so peak RSS is that compile's
 alone), ``--repeat`` times; the table prints the median per stage
 (parse, ground, automaton, product, solve, export) and the wall time of the
 whole command including interpreter start-up, which is what a user waits
-for.  Targets (issues 4 and 5): the gridworld under 0.5 s wall, Overcooked
+for.  Targets: the gridworld under 0.5 s wall, Overcooked
 under 5 s end to end.
 
     python bench/compile.py [--repeat 3] [--only gridworld]

@@ -6,7 +6,7 @@ frozensets and the Cartesian product; capped in time) on
 
 * the paper's 3×3 gridworld as a two-player game (6,799 states),
 * Overcooked-AI's cramped room (``domains/overcooked``) as a two-player game
-  (79,380 states; the authors' toolchain needs about 612 s, DESIGN.md §7),
+  (79,380 states; the authors' toolchain needs about 612 s, docs/architecture.md §9),
 * blocks world with 7 blocks (65,990 states, 4-operator version),
 * a generated counters domain: 6 counters with 10 values, one-hot encoded
   (10^6 states, increment/decrement actions).

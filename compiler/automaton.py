@@ -1,7 +1,7 @@
 """LTL → deterministic parity automaton, through Spot, with a time limit.
 
 The robot's formula is handed to Spot with its atoms renamed to fresh names
-``p0, p1, …`` (DESIGN.md §3), so no user name can clash with Spot's operators.
+``p0, p1, …`` (docs/architecture.md §4), so no user name can clash with Spot's operators.
 Spot's ``translate(f, "parity max even", "deterministic", "complete",
 "colored")`` gives a transition-based deterministic parity automaton (DPA) in
 which every edge carries exactly one colour (Duret-Lutz et al., *From Spot 2.0
@@ -19,7 +19,7 @@ so translation overlaps grounding.  It dies with hrli, however hrli ends.
 The result is a :class:`ParityAutomaton`: a dense table ``delta[q, v]`` /
 ``priority[q, v]`` over valuations ``v`` of the automaton's propositions
 (bit *i* of ``v`` is proposition ``propositions[i]`` in **Spot's order**,
-``aut.ap()``, which need not be the formula's order — DESIGN.md §4).
+``aut.ap()``, which need not be the formula's order — docs/architecture.md §5).
 """
 
 from __future__ import annotations

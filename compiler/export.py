@@ -1,6 +1,6 @@
 """Write results: the templates JSON (docs/format.md), and games as HOA / pgsolver.
 
-Everything written here is deterministic (STYLE.md §13): keys sorted, lists
+Everything written here is deterministic (docs/architecture.md §8): keys sorted, lists
 in id order or sorted, no set ever written in iteration order, and timings
 kept under their own key so that ``--no-timings`` output is byte-identical
 across runs and ``PYTHONHASHSEED`` values.

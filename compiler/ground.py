@@ -1,12 +1,12 @@
 """Grounding: PDDL model (+ task) → the labelled, turn-based :class:`StateGraph`.
 
-The stage reads as its pipeline (STYLE.md §1):
+The stage reads as its pipeline (docs/architecture.md §8):
 
 1. :func:`hrli.compiler.normalize.normalize` — ADL to normal form;
 2. :func:`hrli.compiler.reachability.ground` — relaxed reachability finds the
    ground actions that can ever fire (Helmert, AIJ 2009, Section 5);
 3. ownership of every reachable ground action from the task's ``players``
-   lines (DESIGN.md §2);
+   lines (docs/architecture.md §3);
 4. :func:`hrli.compiler.explore.explore` — vectorised BFS with strict
    robot/human alternation, dead ends handled per ``dead_end``;
 5. :mod:`hrli.compiler.labels` — the label of every state (paper §II-A).
@@ -46,7 +46,7 @@ __all__ = [
 
 
 class FirstPlayerStuckWarning(UserWarning):
-    """The first player has no applicable action in the initial state (DESIGN.md §3)."""
+    """The first player has no applicable action in the initial state (docs/architecture.md §3)."""
 
 
 def _propositions(task: m.Task) -> list[tuple[str, m.TFormula]]:
@@ -144,7 +144,7 @@ def build_state_graph(
 
     Robot and human alternate strictly, starting with ``task.first``; each
     ground action belongs to the player the task's ``players`` lines give it.
-    ``dead_end`` (DESIGN.md §2) says what happens when the player to move has
+    ``dead_end`` (docs/architecture.md §3) says what happens when the player to move has
     no applicable action: ``"wait"`` adds a ``(wait)`` edge handing the turn
     over, ``"lose"`` makes the state a sink (a ``(lose)`` self-loop, flagged in
     ``lose``) that its player loses, ``"error"`` raises

@@ -1,6 +1,6 @@
 """The labelling function L: S → 2^AP, vectorised over all states.
 
-Each task proposition is a state formula of the task language (DESIGN.md §3:
+Each task proposition is a state formula of the task language (docs/architecture.md §4:
 connectives, ``forall``/``exists`` over the objects of a type, ``count``,
 equality, uses of ``define``d names, domain predicates including derived
 ones).  It is compiled once into a small expression whose leaves are nodes

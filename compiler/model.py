@@ -2,7 +2,7 @@
 
 Every node is an immutable, slotted dataclass carrying the :class:`SourcePos`
 it came from, so that any later stage can point a user at the text that
-caused a problem (STYLE.md §4, §7).  Positions do not take part in equality:
+caused a problem (docs/architecture.md §8).  Positions do not take part in equality:
 two formulas that say the same thing are equal wherever they were written,
 which the round-trip tests rely on.
 
@@ -259,7 +259,7 @@ class Action:
 
     ``agent`` is MA-PDDL's optional ``:agent ?a - type`` clause (Kovacs,
     *A Multi-Agent Extension of PDDL3.1*, 2012); when present it acts as an
-    ownership pattern on that parameter (DESIGN.md §2).
+    ownership pattern on that parameter (docs/architecture.md §3).
     """
 
     name: str
@@ -333,7 +333,7 @@ class Problem:
 
 
 # --------------------------------------------------------------------------
-# Task file (DESIGN.md §2-3)
+# Task file (docs/architecture.md §3-4)
 
 
 @dataclass(frozen=True, slots=True)

@@ -68,7 +68,7 @@ def owner_of(task: Task, action_name: str, args: tuple[str, ...]) -> str | None:
 
     ``args`` are the ground arguments in :func:`ground_parameters` order.
     A ground action matched by rules of both players raises
-    :class:`TaskError` at the robot's rule (DESIGN.md §2: owned by both is an
+    :class:`TaskError` at the robot's rule (docs/architecture.md §3: owned by both is an
     error); owned by neither returns ``None`` for the caller to report.
     """
     found: dict[str, OwnershipRule] = {}

@@ -1,4 +1,4 @@
-"""The product of the state graph with the parity automaton (DESIGN.md §4).
+"""The product of the state graph with the parity automaton (docs/architecture.md §5).
 
 Prop. 1 of the paper: runs of the domain and runs of the product correspond
 bijectively, and a run satisfies φ iff its image is won by the robot.  A
@@ -48,7 +48,7 @@ class GraphLike(Protocol):
 
 @dataclass(frozen=True, eq=False)
 class Product:
-    """The game plus its back-maps (STYLE.md §14).
+    """The game plus its back-maps (docs/architecture.md §8).
 
     ``state[v]`` and ``automaton_state[v]`` give the domain state and the
     automaton state of vertex ``v``; ``domain_edge[e]`` the domain edge a game

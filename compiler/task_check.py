@@ -312,7 +312,7 @@ class _Checker:
     def check_recursion(self) -> None:
         """Reject definitions that refer to themselves, directly or through others.
 
-        Definitions are macros expanded at compile time (DESIGN.md §3), so a
+        Definitions are macros expanded at compile time (docs/architecture.md §4), so a
         cycle in the call graph has no finite expansion.  Depth-first search in
         definition order; the first back edge found closes the reported cycle.
         """
@@ -449,7 +449,7 @@ class _Checker:
     def check_coverage(
         self, actions: Mapping[str, Action], rules: Mapping[str, list[OwnershipRule]]
     ) -> None:
-        """Schema-level "owned by neither" and "owned by both" (DESIGN.md §2).
+        """Schema-level "owned by neither" and "owned by both" (docs/architecture.md §3).
 
         Two rules of different players overlap iff at every argument position
         their entries agree or one of them is ``_`` (positions past a ``...``

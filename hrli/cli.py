@@ -723,7 +723,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def compile_main(argv: Sequence[str] | None = None) -> int:
-    """``hrli-compile …`` is ``hrli compile …`` (the design card's name)."""
+    """``hrli-compile …`` is ``hrli compile …``, under the name of a standalone compiler."""
     parser = build_parser()
     args = list(sys.argv[1:] if argv is None else argv)
     if args and args[0] in ("-h", "--help"):

@@ -1,4 +1,4 @@
-"""The pipeline, as one function that reads like it (STYLE.md §1).
+"""The pipeline, as one function that reads like it (docs/architecture.md §8).
 
 parse → ground → automaton → product → solve → export, each stage in a timed
 block.  The CLI only parses arguments and calls :func:`compile_files`; the

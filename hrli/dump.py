@@ -1,6 +1,6 @@
 """``hrli dump --until STAGE``: run the pipeline up to one stage and show its artefact.
 
-Every stage can be looked at on its own (STYLE.md §2, after Fast Downward's
+Every stage can be looked at on its own (docs/architecture.md §8, after Fast Downward's
 per-stage ``__main__`` blocks): counts, then a readable sample, so that a
 user can see where a model goes wrong without reading JSON.
 """

@@ -1,6 +1,6 @@
 """The error hierarchy shared by every stage.
 
-Three kinds of failure are kept apart (STYLE.md §8):
+Three kinds of failure are kept apart (docs/architecture.md §8):
 
 * :class:`HrliError` and its subclasses are *user* errors: bad input files,
   impossible options.  The CLI prints them without a traceback and exits 2.

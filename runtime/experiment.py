@@ -12,7 +12,7 @@ simulated (hrli.runtime.simulate) until ``soups`` soups are delivered or
 
 What a scenario *is* (its files, what a soup or a goal is, the recipes) is
 data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: pass
-``compile_fn`` (the lead's ``hrli.driver.compile_files``) or already compiled
+``compile_fn`` (the CLI passes ``hrli.driver.compile_files``) or already compiled
 ``files``.
 
 Outputs, in ``out_dir`` (all written via a temporary file and a rename):

@@ -1,4 +1,4 @@
-"""The simulated human (issue 5; paper Section V-B, "a probabilistic strategy for its recipe").
+"""The simulated human (paper Section V-B, "a probabilistic strategy for its recipe").
 
 The human pursues its own LTL task.  hrli compiles that task with the roles
 swapped (``objective: human``); in that file ``templates.human`` is the

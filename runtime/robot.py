@@ -1,6 +1,6 @@
 """The robot controller: adaptation by random choice within Π_r (Section IV-C).
 
-*Adaptation* (paper, Section IV-C; DESIGN.md §6): at each robot turn the
+*Adaptation* (paper, Section IV-C; docs/architecture.md §7): at each robot turn the
 robot picks, uniformly at random with a seeded generator, one of its
 template-allowed edges, i.e. out-edges that are neither unsafe nor co-live
 in Π_r.  Because each allowed edge has positive probability at every visit,

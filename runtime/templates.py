@@ -10,7 +10,7 @@ mapped to positions once, here, so the rest of the runtime works on
 positions):
 
 * out-edges per vertex (CSR: ``offsets``/``out``), the action of each edge;
-* the vertex of a product pair ``(state, automaton_state)`` (DESIGN.md §4);
+* the vertex of a product pair ``(state, automaton_state)`` (docs/architecture.md §5);
 * the automaton transition table ``(q, valuation) -> (q2, priority)`` and the
   projection of a state's label onto the automaton's propositions, so that a
   runtime can advance the automaton itself (format page, "Automaton
@@ -78,7 +78,7 @@ class PlayerTemplate:
     groups_of_edge: Mapping[int, tuple[int, ...]]
 
     def allowed(self, edge: int) -> bool:
-        """Neither unsafe nor co-live: the edges DESIGN.md §6 lets a player pick."""
+        """Neither unsafe nor co-live: the edges docs/architecture.md §7 lets a player pick."""
         return not (self.unsafe[edge] or self.co_live[edge])
 
 

@@ -1,7 +1,7 @@
 """Track the current game vertex from observed actions and domain states.
 
 A product vertex ``(g, q)`` means "domain state g, automaton in q before
-reading L(g)" (DESIGN.md §4, format page).  When the player to move at
+reading L(g)" (docs/architecture.md §5, format page).  When the player to move at
 ``(g, q)`` takes a domain action ``g -> g'``, the game moves to
 ``(g', δ(q, L(g)))``: the automaton advances on the label of the *current*
 state.  The tracker follows that rule itself, from the automaton's

@@ -3,7 +3,7 @@
 The file stores a max-even parity game (owner 0 = robot, Section III-A of the
 paper), its cooperative region W and the template pair (Π_r, Π_h)
 (Section III-B; ``docs/format.md``).  This module re-derives nothing from the
-solver and shares no code with it (STYLE.md §10): it reads the file with its
+solver and shares no code with it (docs/architecture.md §8): it reads the file with its
 own loader (:mod:`hrli.solver.verify_load`), decomposes the graph with its own
 SCC routine (:mod:`hrli.solver.verify_graph`) and answers each guarantee of
 Prop. 2 as an emptiness question over strongly connected edge sets.
@@ -389,7 +389,7 @@ class _Verifier:
     # -- ownership ------------------------------------------------------------------------------
 
     def check_ownership(self) -> CheckResult:
-        """Each template speaks only of its player's edges (DESIGN.md §5: every
+        """Each template speaks only of its player's edges (docs/architecture.md §6: every
         constraint is assigned to the owner of its edge).  A robot template
         that constrained human edges could not be followed by the robot, and
         the play-level checks (i)–(iii) would then not imply the strategy-level

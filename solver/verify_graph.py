@@ -2,7 +2,7 @@
 
 This module deliberately shares no code with the solvers (``attractor``,
 ``scc``, ``zielonka``, ``templates``): a verifier that reused the solver's SCC
-routine would inherit its bugs (STYLE.md §10, after oink's ``verifier.cpp``).
+routine would inherit its bugs (docs/architecture.md §8, after oink's ``verifier.cpp``).
 The traversals work on plain Python lists, which are faster to index one
 element at a time than numpy arrays, and are iterative, so a 70k-vertex game
 needs no recursion limit; SCCs of large subgraphs go to SciPy's C routine when

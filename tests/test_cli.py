@@ -1,6 +1,6 @@
 """The command line: help, exit codes, user errors without tracebacks, outputs.
 
-Exit codes are part of the interface (STYLE.md §8): 0 ok, 1 negative answer,
+Exit codes are part of the interface (docs/architecture.md §8): 0 ok, 1 negative answer,
 2 user error.
 """
 
@@ -141,8 +141,9 @@ def test_dump_shows_each_stage() -> None:
     proc = hrli("dump", *files, "--until", "game", "--sample", "1")
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
-    # Counts from the issue (6,799 states, 32,058 edges, 18 fluents) and G F (adj & major)
-    # needing one automaton state with priorities {1, 2}.
+    # 6,799 states as the authors' toolchain counts them (docs/architecture.md §9), 32,058
+    # edges as tests/test_ground_gridworld.py counts them by hand, 18 fluents (9 cells, 2
+    # colours); G F (adj & major) needs one automaton state with priorities {1, 2}.
     assert "6799 states, 32058 edges, 18 fluents" in out
     assert "automaton: 1 states" in out
     assert "priorities [1, 2]" in out

@@ -1,4 +1,4 @@
-"""The grounder on the IPC corpus, checked against the corpus README and unified-planning.
+"""The grounder on the IPC corpus, checked against tests/data/README.md and unified-planning.
 
 Every pair of ``corpus/pddl/MANIFEST.json`` is explored (classical, one
 player) under a per-pair time budget and a state limit; for every pair small
@@ -60,8 +60,6 @@ def _time_limit(seconds: float) -> Iterator[None]:
 
 
 def _manifest() -> list[dict[str, str]]:
-    if not CORPUS.is_dir():
-        pytest.skip(f"corpus not found at {CORPUS}")
     entries: list[dict[str, str]] = json.loads((CORPUS / "MANIFEST.json").read_text())
     # Smallest files first, so that a slow, shared machine spends the time
     # budget on the many small pairs rather than on a few huge ones.
@@ -88,7 +86,7 @@ def _explore(
     ],
 )
 def test_readme_counts(domain: str, problem: str, states: int, edges: int) -> None:
-    """The counts the corpus README gives from an independent enumeration."""
+    """The counts tests/data/README.md gives from an independent enumeration."""
     _manifest()
     _, _, g = _explore({"domain": domain, "problem": problem})
     assert (g.n_states, g.n_edges) == (states, edges)

@@ -1,4 +1,4 @@
-"""The Overcooked-AI domain model (``domains/overcooked/``; issue 5, paper Section V).
+"""The Overcooked-AI domain model (``domains/overcooked/``; paper Section V).
 
 Oracles, none of them hrli's own output:
 
@@ -9,7 +9,7 @@ Oracles, none of them hrli's own output:
 * the expected counts are derived by hand in :func:`expected_counts` from the
   layout and two invariants of the kitchen (see the README of the domain);
   the turn-based count of cramped_room, 79,380, is also the count that
-  DESIGN.md §7 reports for the authors' model with one shared counter;
+  docs/architecture.md §9 reports for the authors' model with one shared counter;
 * the layout is checked against Overcooked-AI's ``cramped_room.layout`` grid,
   copied below.
 
@@ -511,7 +511,7 @@ def test_small_variant_state_counts() -> None:
 
 def test_cramped_room_state_counts() -> None:
     want = expected_counts(floor_cells=6, counter=True)
-    # DESIGN.md §7: the authors' cramped_room model with one shared counter
+    # docs/architecture.md §9: the authors' cramped_room model with one shared counter
     assert want["turn_based"] == 79_380
     ex = classical(FULL)
     assert len(ex.states) == want["classical"] == 42_120

@@ -1,4 +1,4 @@
-"""The product of DESIGN.md §4 against a naive reference built by a plain BFS."""
+"""The product of docs/architecture.md §5 against a naive reference built by a plain BFS."""
 
 from __future__ import annotations
 

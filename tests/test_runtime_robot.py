@@ -1,4 +1,4 @@
-"""The adaptive robot and its non-adaptive baseline (Section IV-C, DESIGN.md §6)."""
+"""The adaptive robot and its non-adaptive baseline (Section IV-C, docs/architecture.md §7)."""
 
 from __future__ import annotations
 

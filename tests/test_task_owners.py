@@ -1,4 +1,4 @@
-"""Ownership of ground actions (DESIGN.md §2): whole schemas, patterns, MA-PDDL agents."""
+"""Ownership of ground actions (docs/architecture.md §3): schemas, patterns, MA-PDDL agents."""
 
 from __future__ import annotations
 

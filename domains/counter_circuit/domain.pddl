@@ -6,7 +6,7 @@
 ; kitchen's logic and drops its real-time aspects:
 ;   * one agent acts per step (the real game moves both cooks at once); the
 ;     turns are not a predicate here: hrli's game construction alternates the
-;     players (DESIGN.md section 2);
+;     players (docs/architecture.md section 3);
 ;   * no orientation: an interaction names the station it works on, which must
 ;     be next to the agent's cell (facing it is a free part of the action);
 ;   * a pot is ready as soon as it is started (no cooking timer);

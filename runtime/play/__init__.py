@@ -1,4 +1,4 @@
-"""``hrli play``: a person plays the human side in the browser against the adaptive robot (issue 6).
+"""``hrli play``: a person plays the human side in the browser against the adaptive robot.
 
 The web page drives the reference runtime itself (hrli.runtime: the same
 templates JSON, :class:`~hrli.runtime.robot.Robot` and
