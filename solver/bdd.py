@@ -1,0 +1,203 @@
+"""A thin layer over BuDDy, the BDD package Spot ships (``spot.buddy``).
+
+Why BuDDy (measured by ``bench/bdd_packages.py``, docs/symbolic.md): on the
+symbolic backend's own workload — one transition BDD per ground action of the
+N×N gridworld, partitioned forward reachability and one backward fixpoint —
+it was 5–10× faster than CUDD through ``dd.cudd`` and used less memory, and
+Spot is a dependency already.  Spot's binding has no ``bddPair`` constructor,
+so renaming is done by :func:`BddManager.rename` with one ``bdd_compose`` per
+variable (the target variable is never in the support, so it is a renaming),
+and it has no dynamic reordering: the variable order is chosen once
+(:mod:`hrli.compiler.symbolic_ground` documents the heuristic).
+
+BuDDy is one global package per process, shared with Spot: each manager asks
+for its own fresh block of variables (``bdd_extvarnum``) and names them, so
+several games (and Spot's automata) coexist.  BDD objects are reference
+counted by the binding; nothing here needs explicit freeing.
+
+The manager is part of the solver (it knows nothing of PDDL): the symbolic
+game type (:mod:`hrli.solver.symbolic`) is built on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+BDD = Any  # a ``spot.buddy.bdd``; the binding has no type stubs
+
+
+def _buddy() -> Any:
+    from spot import buddy
+
+    return buddy
+
+
+class BddManager:
+    """Named BDD variables in a fixed order, over BuDDy.
+
+    ``names`` gives the variables from the top of the order to the bottom;
+    ``level(name)`` is a variable's position in that list.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.b = _buddy()
+        self.true: BDD = self.b.bddtrue
+        self.false: BDD = self.b.bddfalse
+        self.names: tuple[str, ...] = ()
+        self._index: dict[str, int] = {}
+        self._position: dict[int, int] = {}
+        self._vars: dict[str, BDD] = {}
+        self.extend(names)
+
+    def extend(self, names: Sequence[str]) -> None:
+        """Add variables below all existing ones (BuDDy appends new variables
+        at the bottom of the order; nothing here reorders)."""
+        if len(set(names)) != len(names) or set(names) & set(self._index):
+            raise ValueError("BDD variable names must be distinct")
+        if not names:
+            return
+        first = int(self.b.bdd_extvarnum(len(names)))
+        for i, name in enumerate(names):
+            self._index[name] = first + i
+            self._position[first + i] = len(self.names) + i
+            self._vars[name] = self.b.bdd_ithvar(first + i)
+        self.names = self.names + tuple(names)
+
+    # --- variables -------------------------------------------------------
+    def var(self, name: str) -> BDD:
+        return self._vars[name]
+
+    def level(self, name: str) -> int:
+        """The position of ``name`` in the order (0 = top)."""
+        return self._position[self._index[name]]
+
+    def cube(self, names: Iterable[str]) -> BDD:
+        """The conjunction of the positive literals of ``names`` (a variable set)."""
+        out = self.true
+        for n in names:
+            out = out & self.var(n)
+        return out
+
+    def minterm(self, values: Mapping[str, bool]) -> BDD:
+        """The conjunction of the literals ``name = value``."""
+        out = self.true
+        for n, v in values.items():
+            out = out & (self.var(n) if v else -self.var(n))
+        return out
+
+    # --- operations ------------------------------------------------------
+    @staticmethod
+    def neg(u: BDD) -> BDD:
+        return -u
+
+    def exist(self, u: BDD, cube: BDD) -> BDD:
+        return self.b.bdd_exist(u, cube)
+
+    def and_exist(self, u: BDD, v: BDD, cube: BDD) -> BDD:
+        """``∃cube. u ∧ v`` in one pass (BuDDy's relational product)."""
+        return self.b.bdd_appex(u, v, self.b.bddop_and, cube)
+
+    def rename(self, u: BDD, pairs: Sequence[tuple[str, str]]) -> BDD:
+        """``u`` with each variable ``src`` replaced by ``dst`` (``dst`` ∉ support)."""
+        for src, dst in pairs:
+            u = self.b.bdd_compose(u, self.var(dst), self._index[src])
+        return u
+
+    def iff(self, u: BDD, v: BDD) -> BDD:
+        return self.b.bdd_biimp(u, v)
+
+    def ite(self, c: BDD, t: BDD, e: BDD) -> BDD:
+        return self.b.bdd_ite(c, t, e)
+
+    def conj(self, parts: Iterable[BDD]) -> BDD:
+        out = self.true
+        for p in parts:
+            out = out & p
+            if out == self.false:
+                break
+        return out
+
+    def disj(self, parts: Iterable[BDD]) -> BDD:
+        out = self.false
+        for p in parts:
+            out = out | p
+            if out == self.true:
+                break
+        return out
+
+    def count(self, u: BDD, cube: BDD) -> int:
+        """The number of assignments to the variables of ``cube`` satisfying ``u``.
+
+        BuDDy returns a double, exact up to 2^53 (far above any game here).
+        """
+        return int(round(self.b.bdd_satcountset(u, cube)))
+
+    def node_count(self, u: BDD) -> int:
+        return int(self.b.bdd_nodecount(u))
+
+    def pick(self, u: BDD, names: Sequence[str]) -> dict[str, bool] | None:
+        """One satisfying assignment of ``names`` (the lowest in variable order), or None."""
+        if u == self.false:
+            return None
+        out: dict[str, bool] = {}
+        for n in sorted(names, key=self.level):
+            x = self.var(n)
+            low = u & -x
+            if low != self.false:
+                out[n] = False
+                u = low
+            else:
+                out[n] = True
+                u = u & x
+        return out
+
+    # --- structure, for export ---------------------------------------------
+    def node_table(self, roots: Sequence[BDD]) -> tuple[list[tuple[int, int, int]], list[int]]:
+        """The nodes below ``roots`` as ``(level, low, high)`` rows, children first.
+
+        Row ids start at 2 (0 is false, 1 is true); the numbering is a
+        depth-first walk of the roots in the order given, so it is the same
+        on every run.  Returns the rows and each root's id.
+        """
+        b = self.b
+        ids: dict[int, int] = {}
+        rows: list[tuple[int, int, int]] = []
+        false_id = self.false.id()
+        true_id = self.true.id()
+
+        def node_id(u: BDD) -> int:
+            key = u.id()
+            if key == false_id:
+                return 0
+            if key == true_id:
+                return 1
+            found = ids.get(key)
+            if found is not None:
+                return found
+            # iterative post-order walk (BDDs can be deeper than Python's stack)
+            stack = [(u, False)]
+            while stack:
+                node, expanded = stack.pop()
+                k = node.id()
+                if k in ids or k in (false_id, true_id):
+                    continue
+                low, high = b.bdd_low(node), b.bdd_high(node)
+                if expanded:
+                    ids[k] = len(rows) + 2
+                    rows.append((self._position[int(b.bdd_var(node))], _id(low), _id(high)))
+                else:
+                    stack.append((node, True))
+                    stack.append((high, False))
+                    stack.append((low, False))
+            return ids[key]
+
+        def _id(u: BDD) -> int:
+            k = u.id()
+            if k == false_id:
+                return 0
+            if k == true_id:
+                return 1
+            return ids[k]
+
+        return rows, [node_id(r) for r in roots]

@@ -1,0 +1,430 @@
+"""Parity games with BDDs: the symbolic game type and its solver.
+
+The same definitions as the explicit solver, on sets given as BDDs:
+
+* a **vertex** is an assignment to the game's current-state variables
+  (``SymbolicGame.variables``); ``vertices`` is the BDD of the vertices,
+  ``robot`` of those owned by player 0 (ROBOT, max-even parity, Section III-A
+  of the paper; the conventions of :mod:`hrli.solver.game`);
+* an **edge** is a pair (vertex, action): each :class:`SymbolicMove` is one
+  action, enabled where its ``guard`` holds, with a deterministic successor
+  (the changed variables' next values are functions of the current ones).
+  An edge set is a BDD over (state, action); it is stored as its cofactors
+  by action, one BDD over the state variables per move (:data:`EdgeSet`), so
+  the per-action transition relations stay partitioned;
+* the transition relation of a move is ``guard ∧ ⋀_{i∈changed} x'_i ⇔ f_i(x)``
+  over the current variables and the next copies of the changed ones only
+  (a partitioned relation: unchanged variables need no frame constraint).
+
+The fixpoints are those of :mod:`hrli.solver.attractor`,
+:mod:`hrli.solver.cooperative`, :mod:`hrli.solver.zielonka` and
+:mod:`hrli.solver.templates`, and cite the same definitions:
+
+* attractor ``Attr_p(T)`` in a subgame ``M`` (Zielonka 1998, Def. 2.2;
+  McNaughton 1993), the cooperative attractor and the force closure;
+* the cooperative Büchi region (Emerson–Lei nested fixpoint
+  ``νZ. μY. M ∧ ((T ∧ EX Z) ∨ EX Y)``, which equals the explicit SCC
+  computation: a path visiting ``T`` infinitely often);
+* Zielonka's algorithm (TCS 200, 1998) for the zero-sum region;
+* the template pair of Prop. 2 by CoSMo's single-objective construction
+  (Anand, Nayak, Schmuck, CAV 2023 and TACAS 2023): unsafe, co-live and
+  conditional live-group edges, with the same layer order as the explicit
+  :func:`hrli.solver.templates.template_constraints`, so the edge sets are
+  equal as sets of (vertex, action) pairs.
+
+Universal vertices follow the explicit closures exactly: a vertex joins when
+all its successors *inside the subgame* are in the set and it has at least
+one (successors outside the subgame are ignored, dead ends never join).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from hrli.solver.bdd import BDD, BddManager
+from hrli.solver.game import HUMAN, ROBOT
+
+EdgeSet = tuple[BDD, ...]  # one BDD over the state variables per move
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicMove:
+    """One action of the game: ``guard`` (where it is enabled) and its effect.
+
+    ``update`` maps each changed variable to its next value as a BDD over
+    the current variables; every other variable keeps its value.
+    """
+
+    action: str
+    guard: BDD
+    update: tuple[tuple[str, BDD], ...]
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicGame:
+    """A max-even parity game over BDDs (see the module docstring).
+
+    ``next_of`` names the next-state copy of every variable (the manager's
+    order interleaves them: ``x, x', y, y', …``).  ``priority`` lists
+    ``(d, vertices of priority d)`` for the priorities that occur, ascending,
+    with disjoint sets covering ``vertices``.  ``initial`` is the initial
+    vertex as a full assignment.
+    """
+
+    bdd: BddManager
+    variables: tuple[str, ...]
+    next_of: dict[str, str]
+    vertices: BDD
+    robot: BDD
+    priority: tuple[tuple[int, BDD], ...]
+    moves: tuple[SymbolicMove, ...]
+    initial: dict[str, bool]
+    _relations: list[tuple[BDD, BDD, BDD, tuple[tuple[str, str], ...]]] = field(
+        default_factory=list, repr=False
+    )
+
+    def __post_init__(self) -> None:
+        b = self.bdd
+        for mv in self.moves:
+            changed = [v for v, _ in mv.update]
+            rel = mv.guard
+            for v, f in mv.update:
+                rel = rel & b.iff(b.var(self.next_of[v]), f)
+            self._relations.append(
+                (
+                    rel,
+                    b.cube(self.next_of[v] for v in changed),
+                    b.cube(changed),
+                    tuple((v, self.next_of[v]) for v in changed),
+                )
+            )
+
+    @property
+    def actions(self) -> tuple[str, ...]:
+        return tuple(mv.action for mv in self.moves)
+
+    @property
+    def state_cube(self) -> BDD:
+        return self.bdd.cube(self.variables)
+
+    def count(self, u: BDD) -> int:
+        """The number of vertices in the set ``u``."""
+        return self.bdd.count(u, self.state_cube)
+
+    def count_edges(self, edges: EdgeSet) -> int:
+        cube = self.state_cube
+        return sum(self.bdd.count(e, cube) for e in edges)
+
+    def owned_by(self, player: int) -> BDD:
+        return self.robot if player == ROBOT else self.vertices & -self.robot
+
+    # --- one step ----------------------------------------------------------
+    def edges(self) -> EdgeSet:
+        """All edges: the vertices where each move is enabled."""
+        return tuple(self.vertices & mv.guard for mv in self.moves)
+
+    def into(self, target: BDD) -> EdgeSet:
+        """The edges whose successor is in ``target`` (sources among ``vertices``).
+
+        For a move with relation ``T(x, x'_M)``: ``∃x'_M. T ∧ target[x_M := x'_M]``.
+        """
+        b = self.bdd
+        out = []
+        for rel, next_cube, _, pairs in self._relations:
+            shifted = b.rename(target, pairs)
+            out.append(self.vertices & b.and_exist(rel, shifted, next_cube))
+        return tuple(out)
+
+    def post(self, source: BDD) -> BDD:
+        """The successors of ``source``: ``∃x_M. source ∧ T``, renamed back."""
+        b = self.bdd
+        out = b.false
+        for rel, _, cur_cube, pairs in self._relations:
+            img = b.and_exist(source, rel, cur_cube)
+            out = out | b.rename(img, [(dst, src) for src, dst in pairs])
+        return out
+
+    def sources(self, edges: EdgeSet) -> BDD:
+        return self.bdd.disj(edges)
+
+    # --- closures ----------------------------------------------------------
+    def ex(self, target: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` with a successor in ``target ∧ mask``."""
+        return mask & self.sources(self.into(target & mask))
+
+    def universal_pre(self, region: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` with a successor in ``region`` and all their
+        successors inside ``mask`` in ``region`` (``region ⊆ mask``)."""
+        some = self.sources(self.into(region))
+        escape = self.sources(self.into(mask & -region))
+        return mask & some & -escape
+
+    def force_closure(self, target: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
+        region = target & mask
+        while True:
+            grown = region | self.universal_pre(region, mask)
+            if grown == region:
+                return region
+            region = grown
+
+    def cooperative_attractor(self, target: BDD, mask: BDD) -> BDD:
+        """Backward reachability of ``target`` inside ``mask``."""
+        region = target & mask
+        while True:
+            grown = region | self.ex(region, mask)
+            if grown == region:
+                return region
+            region = grown
+
+    def attractor(self, target: BDD, player: int, mask: BDD) -> BDD:
+        """``Attr_player(target)`` inside ``mask`` (Zielonka 1998, Def. 2.2)."""
+        mine = self.owned_by(player)
+        region = target & mask
+        while True:
+            some = self.sources(self.into(region))
+            escape = self.sources(self.into(mask & -region))
+            grown = region | (mask & some & (mine | -escape))
+            if grown == region:
+                return region
+            region = grown
+
+    def cooperative_safety(self, safe: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` from which some infinite path stays in ``safe``."""
+        return mask & -self.force_closure(mask & -safe, mask)
+
+    def cooperative_buchi(self, mask: BDD, target: BDD) -> BDD:
+        """Vertices of ``mask`` with a path inside ``mask`` visiting ``target``
+        infinitely often (the set the explicit SCC computation gives)."""
+        b = self.bdd
+        good = target & mask
+        if good == b.false:
+            return b.false
+        z = mask
+        while True:
+            reach_z = good & self.ex(z, mask)
+            y = reach_z
+            while True:
+                grown = y | self.ex(y, mask)
+                if grown == y:
+                    break
+                y = grown
+            if y == z:
+                return z
+            z = y
+
+
+
+# --- Zielonka ----------------------------------------------------------------
+def zielonka(game: SymbolicGame) -> tuple[BDD, BDD]:
+    """The winning regions (robot, human) by Zielonka's recursive algorithm
+    (TCS 200, 1998), on vertex sets given as BDDs."""
+    return _zielonka(game, game.vertices, list(game.priority))
+
+
+def _max_priority(game: SymbolicGame, mask: BDD, prio: Sequence[tuple[int, BDD]]) -> int:
+    for d, s in reversed(prio):
+        if s & mask != game.bdd.false:
+            return d
+    raise ValueError("empty subgame")
+
+
+def _zielonka(
+    game: SymbolicGame, mask: BDD, prio: Sequence[tuple[int, BDD]]
+) -> tuple[BDD, BDD]:
+    b = game.bdd
+    if mask == b.false:
+        return b.false, b.false
+    d = _max_priority(game, mask, prio)
+    p = d % 2  # even d is the robot's (player 0), odd the human's
+    top = mask & game_priority(prio, d, b)
+    attr = game.attractor(top, p, mask)
+    win = list(_zielonka(game, mask & -attr, prio))
+    if win[1 - p] == b.false:
+        out = [b.false, b.false]
+        out[p] = mask
+        return out[0], out[1]
+    back = game.attractor(win[1 - p], 1 - p, mask)
+    sub = list(_zielonka(game, mask & -back, prio))
+    sub[1 - p] = sub[1 - p] | back
+    return sub[0], sub[1]
+
+
+def game_priority(prio: Sequence[tuple[int, BDD]], d: int, b: BddManager) -> BDD:
+    for p, s in prio:
+        if p == d:
+            return s
+    return b.false
+
+
+# --- the template construction ------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class SymbolicLiveGroup:
+    """A conditional live group: if ``condition`` is visited infinitely often,
+    then so is some edge of ``edges`` whenever its sources are."""
+
+    condition: BDD
+    edges: EdgeSet
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicTemplate:
+    """Unsafe, co-live and conditional live-group edges of one player."""
+
+    unsafe: EdgeSet
+    co_live: EdgeSet
+    live_groups: tuple[SymbolicLiveGroup, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicTemplatePair:
+    """The result of template synthesis (Prop. 2), as BDDs: the cooperative
+    region, the robot's zero-sum region, and the templates Π_r and Π_h."""
+
+    cooperative: BDD
+    robot_wins: BDD
+    robot: SymbolicTemplate
+    human: SymbolicTemplate
+
+
+class _Layers:
+    """The explicit :class:`hrli.solver.attractor.ForceLayers` on BDDs: a
+    force closure inside ``mask`` grown by chosen layers of vertices."""
+
+    def __init__(self, game: SymbolicGame, mask: BDD, seed: BDD) -> None:
+        self.game = game
+        self.mask = mask
+        self.region = game.bdd.false
+        self.add(seed & mask)
+
+    def add(self, vertices: BDD) -> None:
+        self.region = self.game.force_closure(self.region | vertices, self.mask)
+
+    def pending(self, player: int | None) -> BDD:
+        """Vertices of ``mask`` outside the region with an edge into it (of ``player``)."""
+        g = self.game
+        out = self.mask & -self.region & g.sources(g.into(self.region))
+        if player is not None:
+            out = out & g.owned_by(player)
+        return out
+
+    def edges_into_region(self, vertices: BDD) -> EdgeSet:
+        return tuple(vertices & e for e in self.game.into(self.region))
+
+    def edges_not_into_region(self, vertices: BDD) -> EdgeSet:
+        return tuple(vertices & e for e in self.game.into(self.mask & -self.region))
+
+
+def _union(a: EdgeSet, b: EdgeSet) -> EdgeSet:
+    return tuple(x | y for x, y in zip(a, b, strict=True))
+
+
+def template_constraints(
+    game: SymbolicGame,
+) -> tuple[BDD, EdgeSet, list[tuple[BDD, EdgeSet, int]]]:
+    """The recursion of :func:`hrli.solver.templates.template_constraints` on BDDs.
+
+    Returns the cooperative region, the co-live edges (both players) and the
+    live groups as (condition, edges, owner), in the order found.
+    """
+    b = game.bdd
+    none: EdgeSet = tuple(b.false for _ in game.moves)
+    co_live = none
+    groups: list[tuple[BDD, EdgeSet, int]] = []
+    prio: dict[int, BDD] = dict(game.priority)
+    mask = game.vertices
+    levels: list[tuple[bool, BDD]] = []
+
+    def live_groups_reach(layers: _Layers, condition: BDD) -> None:
+        while True:
+            while True:
+                robot_layer = layers.pending(ROBOT)
+                if robot_layer == b.false:
+                    break
+                groups.append((condition, layers.edges_into_region(robot_layer), ROBOT))
+                layers.add(robot_layer)
+            human_layer = layers.pending(HUMAN)
+            if human_layer == b.false:
+                return
+            groups.append((condition, layers.edges_into_region(human_layer), HUMAN))
+            layers.add(human_layer)
+
+    while mask != b.false:
+        d = max(p for p, s in prio.items() if s & mask != b.false)
+        top = mask & prio[d]
+        if d % 2 == 1:
+            levels.append((True, mask))
+            mask = mask & -game.force_closure(top, mask)
+            continue
+        buchi = game.cooperative_buchi(mask, top)
+        if buchi != b.false:
+            for c in range(1, d, 2):
+                condition = buchi & prio.get(c, b.false)
+                if condition == b.false:
+                    continue
+                progress = b.disj(buchi & s for p, s in prio.items() if p > c and p % 2 == 0)
+                live_groups_reach(_Layers(game, buchi, progress), condition)
+        levels.append((False, buchi))
+        rest = mask & -buchi
+        if d == 0:
+            break
+        moved = rest & prio[d]
+        prio[d] = prio[d] & -moved
+        prio[0] = prio.get(0, b.false) | moved
+        mask = rest
+    region = b.false
+    for odd, level_mask in reversed(levels):
+        if not odd:
+            region = region | level_mask
+            continue
+        stay = game.cooperative_safety(region, level_mask)
+        leaving = tuple(stay & e for e in game.into(level_mask & -stay))
+        co_live = _union(co_live, leaving)
+        layers = _Layers(game, level_mask, stay)
+        while True:
+            layer = layers.pending(None)
+            if layer == b.false:
+                break
+            co_live = _union(co_live, layers.edges_not_into_region(layer))
+            layers.add(layer)
+        region = layers.region
+    return region, co_live, groups
+
+
+def synthesize(game: SymbolicGame) -> SymbolicTemplatePair:
+    """The template pair of Prop. 2 for ``game`` on BDDs (the symbolic
+    counterpart of :func:`hrli.solver.templates.synthesize`)."""
+    b = game.bdd
+    dead = game.vertices & -game.sources(game.edges())
+    if dead != b.false:
+        from hrli.errors import GameFormatError
+
+        raise GameFormatError(
+            f"{game.count(dead)} vertices have no successor",
+            hint="make the game total (dead_end='wait' or 'lose')",
+        )
+    cooperative, co_live, groups = template_constraints(game)
+    unsafe = tuple(cooperative & e for e in game.into(game.vertices & -cooperative))
+    robot_wins, _ = zielonka(game)
+
+    def template(player: int) -> SymbolicTemplate:
+        mine = game.owned_by(player)
+        seen: set[tuple[int, ...]] = set()
+        kept: list[SymbolicLiveGroup] = []
+        for condition, edges, owner in groups:
+            if owner != player or all(e == b.false for e in edges):
+                continue
+            key = (condition.id(), *(e.id() for e in edges))
+            if key in seen:
+                continue
+            seen.add(key)
+            kept.append(SymbolicLiveGroup(condition, edges))
+        return SymbolicTemplate(
+            unsafe=tuple(mine & e for e in unsafe),
+            co_live=tuple(mine & e for e in co_live),
+            live_groups=tuple(kept),
+        )
+
+    return SymbolicTemplatePair(cooperative, robot_wins, template(ROBOT), template(HUMAN))
+
