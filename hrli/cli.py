@@ -2,22 +2,27 @@
 
 Exit codes (tested in ``tests/test_cli.py``): 0 success, 1 a negative answer
 (the task cannot be met even with a cooperative human; a verification
-failed), 2 a user error (bad input, bad option), 130 interrupted.
+failed), 2 a user error (bad input, bad option, a resource limit reached),
+3 an internal error (a bug in hrli: one line asks for a report, ``--debug``
+shows the traceback), 130 interrupted (SIGINT), 128 + N terminated by signal
+N (SIGTERM, SIGHUP).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from hrli import __version__
 from hrli.errors import HrliError
 
-EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -29,7 +34,8 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         "files",
         nargs="+",
         metavar="FILE",
-        help="domain.pddl and problem.pddl (or one file with both), then task.ltl",
+        help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
+        "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
     p.add_argument(
         "-o",
@@ -91,6 +97,11 @@ def build_parser() -> argparse.ArgumentParser:
         "templates (Π_r, Π_h).",
     )
     parser.add_argument("--version", action="version", version=f"hrli {__version__}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help="on an internal error, print the full traceback",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     p = sub.add_parser(
@@ -213,10 +224,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip"),
+        choices=("every-skip", "repeat-skip", "lasso"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
+    p.add_argument(
+        "--domains",
+        metavar="DIR",
+        help="read the scenario files from DIR, a copy made with 'hrli examples DIR' "
+        "(default: the bundled domains)",
+    )
     p.set_defaults(run=cmd_experiment)
+
+    p = sub.add_parser(
+        "examples",
+        help="copy the bundled domains into a directory, for editing",
+        description="Copy every bundled domain (PDDL domain, problems, tasks) into "
+        "DIR/<name>/. The copy is used like the original: 'hrli compile DIR/gridworld'.",
+    )
+    p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
+    p.add_argument("--list", action="store_true", help="list the bundled names instead")
+    p.add_argument("--force", action="store_true", help="overwrite files that differ")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(run=cmd_examples)
     return parser
 
 
@@ -253,6 +282,8 @@ def _say(args: argparse.Namespace, text: str) -> None:
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
+    stem = _name_stem(args.files)
+    args.files = _inputs(args.files)
     pddl, task_path = split_inputs(tuple(args.files))
     if args.check:
         return _check(pddl, task_path)
@@ -274,11 +305,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
     )
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
-    out = args.output or (Path(task_path).stem + ".templates.json")
-    if out == "-":
-        sys.stdout.write(text)
-    else:
-        write_atomic(out, text)
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
+    write_atomic(out, text)
     if args.hoa:
         write_atomic(args.hoa, game_to_hoa(result.game))
     if args.pg:
@@ -322,7 +350,8 @@ def _check(pddl: list[str], task_path: str | None) -> int:
         f"initial facts)"
     )
     if task_path is not None:
-        from hrli.compiler.task import load_task, propositions
+        from hrli.compiler.task import load_task
+        from hrli.compiler.task_query import propositions
 
         task = load_task(task_path, domain, problem)
         summary += (
@@ -376,10 +405,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
     )
     text = dumps(doc)
-    if args.output and args.output != "-":
-        write_atomic(args.output, text)
-    else:
-        sys.stdout.write(text)
+    write_atomic(args.output or "-", text)
     return EXIT_OK if pair.cooperative[game.initial] else EXIT_NEGATIVE
 
 
@@ -395,7 +421,7 @@ def _looks_like_hoa(path: str) -> bool:
 def cmd_dump(args: argparse.Namespace) -> int:
     from hrli.dump import dump
 
-    return dump(tuple(args.files), args.until, sys.stdout, args.sample)
+    return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -407,13 +433,52 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from hrli.runtime.simulate import main_simulate
 
+    args.files = _inputs(args.files)
     return int(main_simulate(args) or 0)
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
+    args.root = args.domains or str(root())
     return main_experiment_cli(args)
+
+
+def _name_stem(files: Sequence[str]) -> str | None:
+    """``overcooked-compatible`` for ``overcooked:compatible``: the default output's name."""
+    from hrli.domains import is_name
+
+    for arg in files:
+        if is_name(arg):
+            return arg.replace(":", "-").replace("@", "-")
+        if Path(arg).is_dir():
+            return Path(arg).resolve().name
+    return None
+
+
+def _inputs(files: Sequence[str]) -> list[str]:
+    """Input arguments with bundled domain names (and domain directories) expanded."""
+    from hrli.domains import expand_inputs
+
+    return expand_inputs(files)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    from hrli.domains import bundled, copy_examples
+
+    if args.list:
+        for name, domain in bundled().items():
+            tasks = ", ".join(f"{name}:{t}" if t else name for t in sorted(domain.tasks))
+            problems = ", ".join(f"@{p}" for p in sorted(domain.problems) if p)
+            more = f"; problems {problems}" if problems else ""
+            print(f"{name}: tasks {tasks or '(none)'}{more}")
+        return EXIT_OK
+    if args.dir is None:
+        raise HrliError("hrli examples needs a target directory (or --list)")
+    written = copy_examples(args.dir, force=args.force)
+    _say(args, f"hrli: copied {len(written)} files into {args.dir}")
+    return EXIT_OK
 
 
 def _alphas(text: str) -> list[float]:
@@ -439,7 +504,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.files:
         from hrli.driver import split_inputs
 
-        pddl, task = split_inputs(tuple(args.files))
+        pddl, task = split_inputs(tuple(_inputs(args.files)))
         if task is None:
             raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
         domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)
@@ -474,9 +539,37 @@ def cmd_replay(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwind (so ``finally`` blocks kill child
+    processes and remove temporary files), then exit 128 + the signal number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum: int, _frame: object) -> None:
+    raise Terminated(signum)
+
+
+def _install_signal_handlers() -> list[tuple[int, object]]:
+    """Turn SIGTERM/SIGHUP into :class:`Terminated` (main thread only)."""
+    saved: list[tuple[int, object]] = []
+    for name in ("SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is None:
+            continue
+        try:
+            saved.append((signum, signal.signal(signum, _raise_terminated)))
+        except ValueError:  # not the main thread (an embedding application)
+            break
+    return saved
+
+
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    saved = _install_signal_handlers()
     try:
         return handler(args)
     except HrliError as exc:
@@ -485,8 +578,40 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     except KeyboardInterrupt:
         print("hrli: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Terminated as exc:
+        print(f"hrli: terminated by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except BrokenPipeError:
         return EXIT_OK
+    except MemoryError:
+        # Not a bug: the input needs more memory than this machine has.
+        print(
+            "hrli: out of memory; the input is too large for this machine "
+            "(see 'Resource limits' in the README)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    except Exception as exc:
+        # Anything else is a bug in hrli, never an answer about the task:
+        # it must not exit 1 ("the task cannot be met") or 2 (bad input).
+        if args.debug:
+            traceback.print_exc()
+        print(
+            f"hrli: internal error ({type(exc).__name__}: {_first_line(exc)}); this is a bug "
+            "in hrli, please report it with the command and its input files "
+            "(rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+    finally:
+        for signum, previous in saved:
+            signal.signal(signum, previous)  # type: ignore[arg-type]
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    line = text.splitlines()[0] if text else ""
+    return line[:200]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
