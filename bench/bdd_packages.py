@@ -174,7 +174,8 @@ def run(package: str, n_side: int) -> dict[str, Any]:
     relations: list[tuple[list[str], Any]] = []
     for i, cell in enumerate(cells):
         empty = ops.neg(blue[i]) & ops.neg(red[i])
-        for colour, mine, ok, player in (("b", blue, blue_ok, ops.neg(turn)), ("r", red, red_ok, turn)):
+        sides = (("b", blue, blue_ok, ops.neg(turn)), ("r", red, red_ok, turn))
+        for colour, mine, ok, player in sides:
             v = f"{colour}{cell}"
             flip = iff(ops, turn_next, ops.neg(turn))
             place = player & empty & ok & ops.var(v + "'") & flip
@@ -238,6 +239,14 @@ def main() -> int:
         print(json.dumps(run(args.child[0], int(args.child[1]))))
         return 0
     rows = []
+    import importlib.util
+
+    if importlib.util.find_spec("dd") is None:
+        dropped = [p for p in args.packages if p in ("cudd", "autoref")]
+        if dropped:
+            print(f"skipping {', '.join(dropped)}: the dd package is not installed "
+                  "(pip install dd; hrli itself does not need it)")
+        args.packages = [p for p in args.packages if p not in ("cudd", "autoref")]
     for n_side in args.sizes:
         for package in args.packages:
             try:

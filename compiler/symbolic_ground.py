@@ -56,7 +56,7 @@ from hrli.compiler import model as m
 from hrli.compiler.explore import DeadEndError
 from hrli.compiler.ground import FirstPlayerStuckWarning, _owners, _propositions
 from hrli.compiler.ground_formula import AND, CONST, LIT, OR, TRUE
-from hrli.compiler.labels import LabelCompiler, LExpr, _Count, _Junction, _Node, _Not
+from hrli.compiler.labels import LabelCompiler, LExpr, _Count, _Node, _Not
 from hrli.compiler.reachability import GroundTask
 from hrli.compiler.reachability import ground as ground_task
 from hrli.errors import InternalError
@@ -302,9 +302,9 @@ def build_symbolic_domain(
         update: list[tuple[str, BDD]] = [(TURN, -turn)]
         for atom in sorted(set(adds) | set(dels), key=lambda a: gt.atoms.name(a)):
             x = bdd.var(gt.atoms.name(atom))
-            update.append(
-                (gt.atoms.name(atom), adds.get(atom, bdd.false) | (x & -dels.get(atom, bdd.false)))
-            )
+            added: BDD = adds.get(atom, bdd.false)
+            deleted: BDD = dels.get(atom, bdd.false)
+            update.append((gt.atoms.name(atom), added | (x & -deleted)))
         moves.append(SymbolicMove(action.name, guard, tuple(update)))
         enabled[who] = enabled[who] | guard
     stuck = (robot_turn & -enabled[0]) | (human_turn & -enabled[1])

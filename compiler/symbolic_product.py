@@ -32,7 +32,7 @@ from hrli.compiler.automaton import ParityAutomaton
 from hrli.compiler.symbolic_ground import TURN, SymbolicDomain, next_name
 from hrli.errors import InternalError
 from hrli.solver.bdd import BDD
-from hrli.solver.symbolic import SymbolicGame, SymbolicMove
+from hrli.solver.symbolic import SymbolicGame
 
 
 def automaton_bits(n_states: int) -> tuple[str, ...]:
@@ -100,9 +100,7 @@ def build_symbolic_product(
         priorities[1] = priorities.get(1, b.false) | robot_stuck
         priorities[0] = priorities.get(0, b.false) | human_stuck
     q_update = tuple(zip(q_bits, next_bits, strict=True))
-    moves = tuple(
-        SymbolicMove(mv.action, mv.guard, mv.update + q_update) for mv in sd.moves
-    )
+    moves = sd.moves
     variables = (*sd.variables, *q_bits)
     initial = dict(sd.initial)
     initial.update({name: bool((automaton.initial >> j) & 1) for j, name in enumerate(q_bits)})
@@ -118,13 +116,16 @@ def build_symbolic_product(
         priority=(),
         moves=moves,
         initial=initial,
+        shared=q_update,
     )
     reached = frontier = b.minterm(initial)
     while frontier != b.false:
         frontier = scratch.post(frontier) & -reached
         reached = reached | frontier
     prio = tuple(
-        (d, priorities[d] & reached) for d in sorted(priorities) if priorities[d] & reached != b.false
+        (d, priorities[d] & reached)
+        for d in sorted(priorities)
+        if priorities[d] & reached != b.false
     )
     game = SymbolicGame(
         bdd=b,
@@ -135,6 +136,7 @@ def build_symbolic_product(
         priority=prio,
         moves=moves,
         initial=initial,
+        shared=q_update,
     )
     return SymbolicProduct(game, sd, automaton, q_bits, tuple(valuation))
 

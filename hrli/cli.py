@@ -18,9 +18,13 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hrli import __version__
 from hrli.errors import HrliError
+
+if TYPE_CHECKING:
+    from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -59,6 +63,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         choices=("wait", "error", "lose"),
         default="wait",
         help="what a player with no applicable action does (default: wait)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("explicit", "symbolic", "auto"),
+        default="explicit",
+        help="explicit state arrays, BDDs (symbolic), or auto: symbolic when the explicit "
+        "engine would not fit in memory (docs/symbolic.md; default: explicit)",
     )
     p.add_argument(
         "--max-states",
@@ -279,6 +290,31 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -> int:
+    """The symbolic backend's statistics and verdict (it writes no templates file)."""
+    if args.output or args.hoa or args.pg:
+        raise HrliError(
+            "the symbolic backend keeps its templates as BDDs in memory and writes no "
+            "templates, HOA or pgsolver file; drop -o/--hoa/--pg, or use --backend explicit",
+        )
+    stats = result.stats
+    if args.stats:
+        print(json.dumps({**stats, "backend": "symbolic",
+                          "seconds": {k: round(v, 4) for k, v in result.timings.items()}},
+                         sort_keys=True))
+    win = result.initial_cooperative
+    alone = result.initial_robot_wins
+    _say(
+        args,
+        f"hrli (symbolic): {stats['states']} states, {stats['automaton_states']} automaton "
+        f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
+        f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
+        f"{f'; the {args.objective} also wins alone' if alone else ''}"
+        f"; {sum(result.timings.values()):.2f} s (no templates file written)",
+    )
+    return EXIT_OK if win else EXIT_NEGATIVE
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
@@ -302,7 +338,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
         ltl_timeout=args.ltl_timeout,
         progress=_progress_default(),
         on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
     )
+    if getattr(result, "backend", "explicit") == "symbolic":
+        return _symbolic_summary(args, result)
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")

@@ -179,15 +179,24 @@ def compile_files(
     ltl_timeout: float = 60.0,
     progress: bool | None = None,
     on_warning: Callable[[Any], None] | None = None,
-) -> CompileResult:
+    backend: str = "explicit",
+    variable_order: str = "object",
+) -> Any:
     """Compile PDDL + task files into the template pair.
 
     ``paths`` are the domain and problem files (or one file with both) and
     the task file, in any order.  ``objective="human"`` compiles the human's
     formula with roles swapped (the simulated human's own templates).
     ``on_warning`` receives PDDL warnings (sloppy but readable input); by
-    default they go through Python's :mod:`warnings`.
+    default they go through Python's :mod:`warnings`.  ``backend`` is
+    ``"explicit"`` (a :class:`CompileResult`), ``"symbolic"`` (BDDs, a
+    :class:`hrli.symbolic_result.SymbolicCompileResult`; ``variable_order``
+    is its BDD order heuristic) or ``"auto"`` (symbolic when the explicit
+    engine's memory estimate exceeds the memory available; docs/symbolic.md).
     """
+    from hrli.symbolic_result import check_backend
+
+    check_backend(backend)
     from hrli.compiler.automaton import Translator
     from hrli.compiler.ground import build_state_graph
     from hrli.compiler.pddl import load_pddl
@@ -215,6 +224,19 @@ def compile_files(
             pending = translator.submit(formula, names, ltl_timeout)
     finally:
         translator.close()
+    source = {"kind": "pddl", "files": list(paths), "task": task_path}
+    symbolic_domain = None
+    if backend == "auto":
+        with timer.stage("ground"):
+            fits, symbolic_domain = explicit_fits(domain, problem, task, dead_end)
+        backend = "explicit" if fits else "symbolic"
+    if backend == "symbolic":
+        with timer.stage("automaton"):
+            automaton = pending.result()
+        return compile_symbolic(
+            domain, problem, task, automaton, objective=objective, dead_end=dead_end,
+            source=source, timer=timer, order=variable_order, symbolic_domain=symbolic_domain,
+        )
     with timer.stage("ground"):
         graph = build_state_graph(
             domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
@@ -237,7 +259,6 @@ def compile_files(
             )
     with timer.stage("solve"):
         pair = synthesize(game)
-    source = {"kind": "pddl", "files": list(paths), "task": task_path}
     return CompileResult(
         domain,
         problem,
@@ -251,3 +272,57 @@ def compile_files(
         source,
         timer.seconds,
     )
+
+
+def compile_symbolic(
+    domain: Any,
+    problem: Any,
+    task: Any,
+    automaton: Any,
+    *,
+    objective: str,
+    dead_end: str,
+    source: dict[str, Any],
+    timer: Any,
+    order: str = "object",
+    symbolic_domain: Any = None,
+) -> Any:
+    """The symbolic stages after parsing (the automaton already translated)."""
+    from hrli.compiler.symbolic_ground import (
+        build_symbolic_domain,
+        check_dead_ends,
+        reachable_states,
+    )
+    from hrli.compiler.symbolic_product import build_symbolic_product
+    from hrli.solver.symbolic import synthesize
+
+    with timer.stage("ground"):
+        sd = symbolic_domain
+        if sd is None:
+            sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end, order=order)
+        if dead_end == "error":
+            check_dead_ends(sd, reachable_states(sd))
+    with timer.stage("product"):
+        product = build_symbolic_product(sd, automaton, objective)
+    with timer.stage("solve"):
+        pair = synthesize(product.game)
+    from hrli.symbolic_result import SymbolicCompileResult
+
+    return SymbolicCompileResult(
+        domain, problem, task, sd, automaton, product, pair, objective, source, timer.seconds
+    )
+
+
+def explicit_fits(domain: Any, problem: Any, task: Any, dead_end: str) -> tuple[bool, Any]:
+    """Whether the explicit engine's estimated memory fits what is available.
+
+    Returns the verdict and the symbolic domain built for the count (reused
+    if the symbolic backend runs).
+    """
+    from hrli.compiler.symbolic_ground import build_symbolic_domain, reachable_states
+    from hrli.symbolic_result import EXPLICIT_BYTES_PER_STATE, available_memory
+
+    sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end)
+    b = sd.bdd
+    states = b.count(reachable_states(sd), b.cube(sd.variables))
+    return states * EXPLICIT_BYTES_PER_STATE <= available_memory(), sd

@@ -104,6 +104,16 @@ class BddManager:
             u = self.b.bdd_compose(u, self.var(dst), self._index[src])
         return u
 
+    def cofactor(self, u: BDD, literals: BDD, variables: BDD) -> BDD:
+        """The cofactor of ``u`` by a conjunction of ``literals`` over ``variables``.
+
+        As ``∃variables. u ∧ literals`` (one relational product): BuDDy's own
+        ``bdd_restrict`` measured 8 ms a call here against 0.3 ms for this.
+        """
+        if literals == self.true:
+            return u
+        return self.b.bdd_appex(u, literals, self.b.bddop_and, variables)
+
     def iff(self, u: BDD, v: BDD) -> BDD:
         return self.b.bdd_biimp(u, v)
 

@@ -61,6 +61,24 @@ class SymbolicMove:
     update: tuple[tuple[str, BDD], ...]
 
 
+@dataclass
+class _Preimage:
+    """How one move's predecessor sets are computed (see :meth:`SymbolicGame.into`).
+
+    ``constants`` is the cube of the changed variables whose next value is a
+    constant wherever the move is enabled (a cofactor suffices for them);
+    the other changed variables go through the relation ``rel`` over the
+    current variables and their next copies ``pairs``.
+    """
+
+    guard: BDD
+    constants: BDD
+    constant_vars: BDD
+    rel: BDD | None
+    next_cube: BDD
+    pairs: tuple[tuple[str, str], ...]
+
+
 @dataclass(frozen=True, eq=False)
 class SymbolicGame:
     """A max-even parity game over BDDs (see the module docstring).
@@ -69,7 +87,9 @@ class SymbolicGame:
     order interleaves them: ``x, x', y, y', …``).  ``priority`` lists
     ``(d, vertices of priority d)`` for the priorities that occur, ascending,
     with disjoint sets covering ``vertices``.  ``initial`` is the initial
-    vertex as a full assignment.
+    vertex as a full assignment.  ``shared`` is an update every move makes
+    besides its own (the automaton-state bits of a product), kept apart so
+    that its relation is applied once per step rather than once per move.
     """
 
     bdd: BddManager
@@ -80,24 +100,53 @@ class SymbolicGame:
     priority: tuple[tuple[int, BDD], ...]
     moves: tuple[SymbolicMove, ...]
     initial: dict[str, bool]
-    _relations: list[tuple[BDD, BDD, BDD, tuple[tuple[str, str], ...]]] = field(
+    shared: tuple[tuple[str, BDD], ...] = ()
+    _pre: list[_Preimage] = field(default_factory=list, repr=False)
+    _post: list[tuple[BDD, BDD, tuple[tuple[str, str], ...]]] = field(
         default_factory=list, repr=False
     )
 
     def __post_init__(self) -> None:
         b = self.bdd
+        # A shared variable with a constant next value (a one-state automaton's
+        # bits) is a cofactor in every move; only the others need a relation.
+        fixed = [(v, f) for v, f in self.shared if f in (b.true, b.false)]
+        moving = [(v, f) for v, f in self.shared if f not in (b.true, b.false)]
+        shared_rel = b.conj(b.iff(b.var(self.next_of[v]), f) for v, f in moving)
+        object.__setattr__(self, "_shared_rel", shared_rel)
+        object.__setattr__(self, "_shared_cube", b.cube(self.next_of[v] for v, _ in moving))
+        object.__setattr__(self, "_shared_pairs", tuple((v, self.next_of[v]) for v, _ in moving))
         for mv in self.moves:
-            changed = [v for v, _ in mv.update]
-            rel = mv.guard
-            for v, f in mv.update:
-                rel = rel & b.iff(b.var(self.next_of[v]), f)
-            self._relations.append(
-                (
+            constants = constant_vars = b.true
+            general: list[tuple[str, BDD]] = []
+            for v, f in (*mv.update, *fixed):
+                on = mv.guard & f
+                if on == mv.guard:
+                    constants = constants & b.var(v)
+                    constant_vars = constant_vars & b.var(v)
+                elif on == b.false:
+                    constants = constants & -b.var(v)
+                    constant_vars = constant_vars & b.var(v)
+                else:
+                    general.append((v, f))
+            rel = None
+            if general:
+                rel = mv.guard & b.conj(b.iff(b.var(self.next_of[v]), f) for v, f in general)
+            self._pre.append(
+                _Preimage(
+                    mv.guard,
+                    constants,
+                    constant_vars,
                     rel,
-                    b.cube(self.next_of[v] for v in changed),
-                    b.cube(changed),
-                    tuple((v, self.next_of[v]) for v in changed),
+                    b.cube(self.next_of[v] for v, _ in general),
+                    tuple((v, self.next_of[v]) for v, _ in general),
                 )
+            )
+            update = (*mv.update, *self.shared)
+            full = mv.guard & b.conj(b.iff(b.var(self.next_of[v]), f) for v, f in update)
+            self._post.append(
+                (full, b.cube(v for v, _ in update),
+                 tuple((self.next_of[v], v) for v, _ in update))
             )
 
     @property
@@ -125,28 +174,40 @@ class SymbolicGame:
         return tuple(self.vertices & mv.guard for mv in self.moves)
 
     def into(self, target: BDD) -> EdgeSet:
-        """The edges whose successor is in ``target`` (sources among ``vertices``).
+        """The edges whose successor is in ``target``, from *any* assignment
+        where the move is enabled: callers intersect with a vertex set (every
+        use does, and one intersection per use is cheaper than one per move).
 
-        For a move with relation ``T(x, x'_M)``: ``∃x'_M. T ∧ target[x_M := x'_M]``.
+        For a move enabled on ``guard`` whose changed variables take constant
+        values ``c`` there, the successor test is the cofactor ``target|c``;
+        other changed variables ``G`` go through ``∃x'_G. T_G ∧ target[x_G :=
+        x'_G]``; the shared update (automaton bits) through its relation, with
+        ``target`` shifted to the next copies of those bits once per call.
         """
         b = self.bdd
+        shared_pairs = self._shared_pairs  # type: ignore[attr-defined]
+        shifted = b.rename(target, shared_pairs) if shared_pairs else target
         out = []
-        for rel, next_cube, _, pairs in self._relations:
-            shifted = b.rename(target, pairs)
-            out.append(self.vertices & b.and_exist(rel, shifted, next_cube))
+        for pre in self._pre:
+            y = b.cofactor(shifted, pre.constants, pre.constant_vars)
+            if pre.rel is not None:
+                y = b.and_exist(pre.rel, b.rename(y, pre.pairs), pre.next_cube)
+            if shared_pairs:
+                y = b.and_exist(y, self._shared_rel, self._shared_cube)  # type: ignore[attr-defined]
+            out.append(pre.guard & y)
         return tuple(out)
 
     def post(self, source: BDD) -> BDD:
         """The successors of ``source``: ``∃x_M. source ∧ T``, renamed back."""
         b = self.bdd
         out = b.false
-        for rel, _, cur_cube, pairs in self._relations:
-            img = b.and_exist(source, rel, cur_cube)
-            out = out | b.rename(img, [(dst, src) for src, dst in pairs])
+        for rel, cur_cube, back in self._post:
+            out = out | b.rename(b.and_exist(source, rel, cur_cube), back)
         return out
 
     def sources(self, edges: EdgeSet) -> BDD:
-        return self.bdd.disj(edges)
+        """The vertices with an edge in ``edges``."""
+        return self.vertices & self.bdd.disj(edges)
 
     # --- closures ----------------------------------------------------------
     def ex(self, target: BDD, mask: BDD) -> BDD:

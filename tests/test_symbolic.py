@@ -23,7 +23,7 @@ from hrli.compiler.pddl import load_pddl
 from hrli.compiler.product import build_product
 from hrli.compiler.symbolic_ground import build_symbolic_domain, count_compare
 from hrli.compiler.symbolic_product import build_symbolic_product
-from hrli.compiler.task import load_task, parse_task, propositions
+from hrli.compiler.task import parse_task, propositions
 from hrli.solver import symbolic
 from hrli.solver.bdd import BddManager
 from hrli.solver.templates import synthesize
@@ -112,3 +112,33 @@ def test_random_pddl(case: tuple, automaton: ParityAutomaton, dead_end: str, fir
     human = tuple(m.OwnershipRule(n) for n in schemas[1::2])
     task = m.Task(players=m.Players(robot, human), first=first)
     both(domain, problem, task, automaton, dead_end, [("phi", label)], order)
+
+
+def _grid_files() -> list[str]:
+    return [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
+
+
+def test_cli_backend_symbolic(capsys: pytest.CaptureFixture[str]) -> None:
+    """The CLI's symbolic statistics equal the explicit ones (6,799 states by hand,
+    docs/grounding.md), and a templates file is refused with exit code 2."""
+    import json
+
+    from hrli.cli import main
+
+    assert main(["compile", *_grid_files(), "--backend", "symbolic", "--stats", "-q"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert (stats["states"], stats["vertices"], stats["edges"]) == (6799, 6799, 32058)
+    assert stats["cooperative_vertices"] == 6799 and stats["zero_sum_vertices"] == 0
+    assert main(["compile", *_grid_files(), "--backend", "symbolic", "-o", "x.json"]) == 2
+    assert "writes no templates" in capsys.readouterr().err
+
+
+def test_auto_backend_picks_by_memory(monkeypatch: pytest.MonkeyPatch) -> None:
+    import hrli
+    from hrli import symbolic_result
+
+    assert type(hrli.compile(*_grid_files(), backend="auto")).__name__ == "CompileResult"
+    # 6,799 states need ~14 MB explicitly: with 1 MB available, auto goes symbolic
+    monkeypatch.setattr(symbolic_result, "available_memory", lambda: 1 << 20)
+    result = hrli.compile(*_grid_files(), backend="auto")
+    assert result.backend == "symbolic" and result.stats["states"] == 6799
