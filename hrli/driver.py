@@ -194,10 +194,7 @@ def compile_files(
     is its BDD order heuristic) or ``"auto"`` (symbolic when the explicit
     engine's memory estimate exceeds the memory available; docs/symbolic.md).
     """
-    from hrli.symbolic_result import check_backend
-
-    check_backend(backend)
-    from hrli.compiler.automaton import Translator
+    from hrli.compiler.automaton import Translator, check_timeout
     from hrli.compiler.ground import build_state_graph
     from hrli.compiler.pddl import load_pddl
     from hrli.compiler.product import build_product
@@ -209,10 +206,14 @@ def compile_files(
     pddl_paths, task_path = split_inputs(paths)
     if task_path is None:
         raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
+    from hrli.symbolic_result import check_backend
+
+    check_backend(backend)
     timer = Timer()
-    # Spot starts in its own process now, so its start-up overlaps parsing.
-    translator = Translator()
-    try:
+    check_timeout(ltl_timeout)
+    # Spot starts in its own process now, so its start-up overlaps parsing;
+    # leaving the block kills it on every path (errors, Ctrl-C, SIGTERM).
+    with Translator() as translator:
         with timer.stage("parse"):
             domain, problem = load_pddl(*pddl_paths, on_warning=on_warning)
             task = load_task(task_path, domain, problem)
@@ -222,27 +223,28 @@ def compile_files(
         names = tuple(name for name, _ in propositions(task))
         with timer.stage("automaton"):
             pending = translator.submit(formula, names, ltl_timeout)
-    finally:
-        translator.close()
-    source = {"kind": "pddl", "files": list(paths), "task": task_path}
-    symbolic_domain = None
-    if backend == "auto":
-        with timer.stage("ground"):
-            fits, symbolic_domain = explicit_fits(domain, problem, task, dead_end)
-        backend = "explicit" if fits else "symbolic"
+        source = {"kind": "pddl", "files": list(paths), "task": task_path}
+        symbolic_domain = None
+        if backend == "auto":
+            with timer.stage("ground"):
+                fits, symbolic_domain = explicit_fits(domain, problem, task, dead_end)
+            backend = "explicit" if fits else "symbolic"
+        if backend == "symbolic":
+            with timer.stage("automaton"):
+                automaton = pending.result()
+        else:
+            with timer.stage("ground"):
+                graph = build_state_graph(
+                    domain, problem, task, dead_end=dead_end, max_states=max_states,
+                    progress=progress,
+                )
+            with timer.stage("automaton"):
+                automaton = pending.result()
     if backend == "symbolic":
-        with timer.stage("automaton"):
-            automaton = pending.result()
         return compile_symbolic(
             domain, problem, task, automaton, objective=objective, dead_end=dead_end,
             source=source, timer=timer, order=variable_order, symbolic_domain=symbolic_domain,
         )
-    with timer.stage("ground"):
-        graph = build_state_graph(
-            domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
-        )
-    with timer.stage("automaton"):
-        automaton = pending.result()
     with timer.stage("product"):
         product = build_product(graph, automaton, getattr(graph, "lose", None))
         game = product.game
