@@ -23,21 +23,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from math import factorial
 from pathlib import Path
 from typing import Any
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bdd_packages import closed_form  # noqa: E402 - the same closed form, one place
+
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "domains" / "gridworld"
-
-
-def closed_form(n_side: int) -> int:
-    n = n_side * n_side
-    return sum(
-        factorial(n) // (factorial(b) * factorial(r) * factorial(n - b - r))
-        for b in range(4)
-        for r in range(4)
-    )
 
 
 def problem_text(n_side: int) -> str:

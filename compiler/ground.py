@@ -49,6 +49,17 @@ class FirstPlayerStuckWarning(UserWarning):
     """The first player has no applicable action in the initial state (DESIGN.md §3)."""
 
 
+def warn_first_stuck(first: str) -> None:
+    """Warn that the first player to move is stuck in the initial state."""
+    warnings.warn(
+        f"the {first} (first to move) has no applicable action in the initial "
+        f"state; a domain with its own turn predicate may want 'first "
+        f"{'human' if first == 'robot' else 'robot'}'",
+        FirstPlayerStuckWarning,
+        stacklevel=3,
+    )
+
+
 def _propositions(task: m.Task) -> list[tuple[str, m.TFormula]]:
     """Each proposition of AP with its state formula, definitions expanded."""
     return [(name, expand(atom, task)) for name, atom in propositions(task)]
@@ -170,13 +181,7 @@ def build_state_graph(
     first_edges = result.edge_action[result.offsets[0] : result.offsets[1]]
     synthetic = {a for a in (wait_action, lose_action) if a >= 0}
     if len(first_edges) == 1 and int(first_edges[0]) in synthetic:
-        warnings.warn(
-            f"the {task.first} (first to move) has no applicable action in the initial "
-            f"state; a domain with its own turn predicate may want 'first "
-            f"{'human' if task.first == 'robot' else 'robot'}'",
-            FirstPlayerStuckWarning,
-            stacklevel=2,
-        )
+        warn_first_stuck(task.first)
     props = propositions if propositions is not None else _propositions(task)
     labeller = LabelCompiler(compiled, domain, task)
     expressions = [labeller.compile(f) for _, f in props]

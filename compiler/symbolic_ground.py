@@ -48,13 +48,12 @@ where the game's vertices are.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from hrli.compiler import model as m
 from hrli.compiler.explore import DeadEndError
-from hrli.compiler.ground import FirstPlayerStuckWarning, _owners, _propositions
+from hrli.compiler.ground import _owners, _propositions, warn_first_stuck
 from hrli.compiler.ground_formula import AND, CONST, LIT, OR, TRUE
 from hrli.compiler.labels import LabelCompiler, LExpr, _Count, _Node, _Not
 from hrli.compiler.reachability import GroundTask
@@ -322,13 +321,7 @@ def build_symbolic_domain(
     initial[TURN] = task.first == "human"
     start = bdd.minterm(initial)
     if start & stuck != bdd.false and dead_end != "error":
-        warnings.warn(
-            f"the {task.first} (first to move) has no applicable action in the initial "
-            f"state; a domain with its own turn predicate may want 'first "
-            f"{'human' if task.first == 'robot' else 'robot'}'",
-            FirstPlayerStuckWarning,
-            stacklevel=2,
-        )
+        warn_first_stuck(task.first)
     props = propositions if propositions is not None else _propositions(task)
     labeller = LabelCompiler(_LabelShim(gt), domain, task)  # type: ignore[arg-type]
     labels = tuple(_label(bdd, conv, labeller.compile(f)) for _, f in props)

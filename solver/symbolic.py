@@ -39,7 +39,7 @@ one (successors outside the subgame are ignored, dead ends never join).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from hrli.solver.bdd import BDD, BddManager
@@ -221,23 +221,23 @@ class SymbolicGame:
         escape = self.sources(self.into(mask & -region))
         return mask & some & -escape
 
-    def force_closure(self, target: BDD, mask: BDD) -> BDD:
-        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
-        region = target & mask
+    @staticmethod
+    def _least(start: BDD, step: Callable[[BDD], BDD]) -> BDD:
+        """The least fixpoint above ``start`` of ``X ↦ X ∪ step(X)``."""
+        region = start
         while True:
-            grown = region | self.universal_pre(region, mask)
+            grown = region | step(region)
             if grown == region:
                 return region
             region = grown
 
+    def force_closure(self, target: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
+        return self._least(target & mask, lambda r: self.universal_pre(r, mask))
+
     def cooperative_attractor(self, target: BDD, mask: BDD) -> BDD:
         """Backward reachability of ``target`` inside ``mask``."""
-        region = target & mask
-        while True:
-            grown = region | self.ex(region, mask)
-            if grown == region:
-                return region
-            region = grown
+        return self._least(target & mask, lambda r: self.ex(r, mask))
 
     def attractor(self, target: BDD, player: int, mask: BDD) -> BDD:
         """``Attr_player(target)`` inside ``mask`` (Zielonka 1998, Def. 2.2)."""
@@ -265,12 +265,7 @@ class SymbolicGame:
         z = mask
         while True:
             reach_z = good & self.ex(z, mask)
-            y = reach_z
-            while True:
-                grown = y | self.ex(y, mask)
-                if grown == y:
-                    break
-                y = grown
+            y = self._least(reach_z, lambda r: self.ex(r, mask))
             if y == z:
                 return z
             z = y
