@@ -13,12 +13,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import GAMES, GRID, PDDL_CORPUS, ROOT
 
 from hrli.cli import compile_main, main
-
-ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT / "domains" / "gridworld"
-CORPUS = ROOT.parent / "shared" / "corpus"
 
 
 def hrli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -74,20 +71,7 @@ def test_two_task_files_are_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
 # -- end to end on the bundled gridworld ---------------------------------------------------
 
 
-def _need_pipeline() -> None:
-    for mod in (
-        "hrli.compiler.pddl",
-        "hrli.compiler.task",
-        "hrli.compiler.ground",
-        "hrli.solver.templates",
-    ):
-        pytest.importorskip(mod)
-    if not (GRID / "task.ltl").exists():
-        pytest.skip("gridworld files not present")
-
-
 def test_check_prints_a_one_line_summary() -> None:
-    _need_pipeline()
     proc = hrli(
         "compile",
         str(GRID / "domain.pddl"),
@@ -101,22 +85,18 @@ def test_check_prints_a_one_line_summary() -> None:
 
 
 def test_classical_stats_on_blocks() -> None:
-    pytest.importorskip("hrli.compiler.ground")
-    blocks = CORPUS / "pddl" / "blocks"
-    if not blocks.exists():
-        pytest.skip("corpus absent")
+    blocks = PDDL_CORPUS / "blocks"
     proc = hrli(
         "compile", str(blocks / "domain.pddl"), str(blocks / "probBLOCKS-4-1.pddl"), "--stats"
     )
     assert proc.returncode == 0, proc.stderr
     stats = json.loads(proc.stdout)
-    # corpus/README.md: 125 states and 272 edges.
+    # tests/data/README.md: 125 states and 272 edges, from an independent enumeration.
     assert (stats["states"], stats["edges"]) == (125, 272)
     assert set(stats) >= {"states", "edges", "ground_actions", "fluents", "seconds"}
 
 
 def test_compile_writes_schema_valid_deterministic_json(tmp_path: Path) -> None:
-    _need_pipeline()
     jsonschema = pytest.importorskip("jsonschema")
     outputs = []
     for seed in ("0", "12345"):
@@ -142,7 +122,6 @@ def test_compile_writes_schema_valid_deterministic_json(tmp_path: Path) -> None:
 
 
 def test_bad_task_file_names_line_and_column(tmp_path: Path) -> None:
-    _need_pipeline()
     task = tmp_path / "bad.ltl"
     task.write_text(
         "players robot: place-blue remove-blue\nplayers human: place-red remove-red\n"
@@ -158,7 +137,6 @@ def test_bad_task_file_names_line_and_column(tmp_path: Path) -> None:
 
 
 def test_dump_shows_each_stage() -> None:
-    _need_pipeline()
     files = [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
     proc = hrli("dump", *files, "--until", "game", "--sample", "1")
     assert proc.returncode == 0, proc.stderr
@@ -169,3 +147,35 @@ def test_dump_shows_each_stage() -> None:
     assert "automaton: 1 states" in out
     assert "priorities [1, 2]" in out
     assert "cooperative region 6799 of 6799" in out and "robot wins alone from 0" in out
+
+
+def test_solve_with_a_zero_sum_solver_prints_the_regions(tmp_path: Path) -> None:
+    # tiny.pg by hand: vertex 0 (robot, priority 2) can loop on itself, so the
+    # robot wins there; vertex 1 (human, priority 1) loops on itself, so the
+    # human wins there.
+    out = tmp_path / "regions.json"
+    proc = hrli("solve", str(GAMES / "tiny.pg"), "--solver", "zielonka", "-o", str(out),
+                "--no-timings")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "hrli-regions" and doc["solver"] == "zielonka"
+    assert doc["winning_regions"] == {"robot": [0], "human": [1]}
+    assert doc["initial_vertex"] == 0
+
+
+def test_solver_choices_and_help_come_from_the_registry(tmp_path: Path) -> None:
+    from hrli.solver.registry import SOLVERS
+
+    helped = hrli("solve", "--help")
+    assert helped.returncode == 0
+    text = " ".join(helped.stdout.split())
+    for info in SOLVERS.values():
+        assert f"{info.id} ({info.kind})" in text
+    wrong = hrli("solve", str(GAMES / "tiny.pg"), "--solver", "nope")
+    assert wrong.returncode == 2 and "invalid choice" in wrong.stderr
+    # the default is the templates solver: the same file as naming it
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert hrli("solve", str(GAMES / "tiny.pg"), "-o", str(a), "--no-timings").returncode == 0
+    assert hrli("solve", str(GAMES / "tiny.pg"), "--solver", "cosmo", "-o", str(b),
+                "--no-timings").returncode == 0
+    assert a.read_bytes() == b.read_bytes() and '"templates"' in a.read_text()
