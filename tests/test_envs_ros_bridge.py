@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import GRID_FILES
 
 import hrli
 from hrli.envs.ros import FEEDBACK, ROBOT_ACTION, STATE, RobotBridge
@@ -135,3 +136,17 @@ def test_hrli_ros_without_the_extra_names_it(grid_file: Path) -> None:
                          timeout=60)
     assert out.returncode == 2, out.stderr
     assert "pip install 'hrli[ros]'" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_an_old_lark_is_named_with_the_fix() -> None:
+    # lark-parser 0.12 (pulled in by the ROS wheels) over lark 1.x: compiling then failed with
+    # "'Meta' object is not subscriptable" deep inside lark.
+    code = ("import sys, types\n"
+            "sys.modules['lark'] = types.SimpleNamespace(__version__='0.12.0')\n"
+            "from hrli.cli import main\n"
+            f"sys.exit(main(['compile', '--check', *{list(GRID_FILES)!r}]))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 2, out.stderr
+    assert "lark 0.12.0 is installed" in out.stderr
+    assert "pip uninstall -y lark-parser" in out.stderr and "Traceback" not in out.stderr
