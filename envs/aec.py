@@ -163,7 +163,7 @@ class TemplateEnv(AECEnv):
         self.action_spaces = {a: _spaces.Discrete(self.n_actions) for a in self.possible_agents}
         self._obs_size = max(size, 1)
         self._view: Any = None
-        self._reset_state(seed)
+        self._reset_state()
 
     # ------------------------------------------------------------------ the AEC API
     def observation_space(self, agent: str) -> Any:
@@ -177,9 +177,9 @@ class TemplateEnv(AECEnv):
         if seed is not None:
             self._seeds = random.Random(seed)
             self._seed_spaces = seed
-        self._reset_state(seed)
+        self._reset_state()
 
-    def _reset_state(self, seed: int | None) -> None:
+    def _reset_state(self) -> None:
         self.ctrl.reset(seed=self._seeds.randrange(2**63))
         self._human_tracker = (Tracker(self.human_templates)
                                if self.human_templates is not None else None)

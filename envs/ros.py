@@ -245,7 +245,6 @@ def run_node(
     alpha: float = 0.05,
     seed: int | None = None,
     ros_args: Sequence[str] = (),
-    ready: Callable[[], None] | None = None,
 ) -> int:
     """Run node ``hrli_robot`` until SIGINT/SIGTERM or ``rclpy`` shuts down; returns 0.
 
@@ -315,50 +314,38 @@ def run_node(
                 description="seed of the robot's choices (a new value reseeds them)",
             ),
         )
-        changed: list[bool] = []
-
-        def on_set(params: list[Any]) -> Any:
-            # Validate all before changing any: a refused request changes nothing.
+        def check(params: list[Any]) -> Any:
+            # Validate every value before any is stored: a refused request changes nothing.
             for p in params:
-                if p.name == "alpha":
-                    why = None if isinstance(p.value, float) and 0 <= p.value <= 1 else (
-                        f"alpha must lie in [0, 1], not {p.value!r}")
-                elif p.name == "seed":
-                    why = None if isinstance(p.value, int) and not isinstance(p.value, bool) \
-                        else f"seed must be an integer, not {p.value!r}"
+                if p.name == "alpha" and not (isinstance(p.value, float) and 0 <= p.value <= 1):
+                    why = f"alpha must lie in [0, 1], not {p.value!r}"
+                elif p.name == "seed" and (isinstance(p.value, bool)
+                                           or not isinstance(p.value, int)):
+                    why = f"seed must be an integer, not {p.value!r}"
                 else:
                     continue
-                if why is not None:
-                    return rcl.SetParametersResult(successful=False, reason=why)
+                return rcl.SetParametersResult(successful=False, reason=why)
+            return rcl.SetParametersResult(successful=True)
+
+        def apply(params: list[Any]) -> None:
+            # Called once the values are stored; the state shows them from now on.
             for p in params:
                 if p.name == "alpha":
                     bridge.set_alpha(p.value)
-                    changed.append(True)
                 elif p.name == "seed":
                     bridge.set_seed(p.value)
-                    changed.append(True)
-            return rcl.SetParametersResult(successful=True)
+            publish([bridge.state_out()])
 
-        node.add_on_set_parameters_callback(on_set)
+        node.add_on_set_parameters_callback(check)
+        node.add_post_set_parameters_callback(apply)
 
         def on_human(msg: Any) -> None:
             publish(bridge.on_human_action(msg.data))
 
         node.create_subscription(String, HUMAN_ACTION, on_human, events)
-
-        def republish_state() -> None:
-            # The parameter callback runs before the new value is stored; the state that
-            # shows it is published from the executor's next turn.
-            if changed:
-                changed.clear()
-                publish([bridge.state_out()])
-
-        node.create_timer(0.05, republish_state)
         publish(bridge.start())
         log.info(f"hrli_robot: {templates.path or 'templates'}; alpha {ctrl.alpha}, "
                  f"seed {ctrl.seed}; listening on {node.resolve_topic_name(HUMAN_ACTION)}")
-        if ready is not None:
-            ready()
         try:
             rclpy.spin(node)
         except (KeyboardInterrupt, executors.ExternalShutdownException):

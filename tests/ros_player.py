@@ -7,8 +7,9 @@ checks that each gets an error and no new state, then plays ``--moves``
 human moves: a seeded random choice among the available actions that are
 not unsafe, so it commits co-live and live-group violations and the
 feedback switches on.  After ``--alpha-at`` human moves it sets the node's
-parameter ``alpha`` to ``--new-alpha`` (and tries an out-of-range value,
-which must be refused).  It prints one JSON object: everything it sent and
+parameters ``alpha`` to ``--new-alpha`` and ``seed`` to ``--new-seed`` (and
+tries an out-of-range alpha and a seed that is not an integer, which must be
+refused).  It prints one JSON object: everything it sent and
 received, in order, for the test to check against its own controller.
 """
 
@@ -76,13 +77,14 @@ class Player:
         self.log.append({"topic": "sent", "data": text})
         self.pub.publish(String(data=text))
 
-    def set_alpha(self, value: float) -> bool:
+    def set_param(self, name: str, value: float | int) -> bool:
+        self.spin_until(self.params.service_is_ready, "the parameter service")
         req = SetParameters.Request()
-        req.parameters = [Parameter("alpha", value=value).to_parameter_msg()]
+        req.parameters = [Parameter(name, value=value).to_parameter_msg()]
         fut = self.params.call_async(req)
-        self.spin_until(fut.done, "the parameter service")
+        self.spin_until(fut.done, "the parameter service's answer")
         ok = bool(fut.result().results[0].successful)
-        self.log.append({"topic": "set_alpha", "data": {"value": value, "ok": ok}})
+        self.log.append({"topic": "set_param", "data": {"name": name, "value": value, "ok": ok}})
         return ok
 
 
@@ -94,6 +96,7 @@ def main() -> int:
                     help="a JSON list of bad inputs to send first")
     ap.add_argument("--alpha-at", type=int, default=-1)
     ap.add_argument("--new-alpha", type=float, default=1.0)
+    ap.add_argument("--new-seed", type=int, default=77)
     ap.add_argument("--timeout", type=float, default=60.0)
     args, ros_args = ap.parse_known_args()
     rclpy.init(args=[sys.argv[0], *ros_args])
@@ -113,10 +116,13 @@ def main() -> int:
             result.setdefault("bad_new_states", []).append(len(p.states) - n_state)
         for k in range(args.moves):
             if k == args.alpha_at:
-                result["alpha_out_of_range_accepted"] = p.set_alpha(2.0)
-                result["alpha_accepted"] = p.set_alpha(args.new_alpha)
-                p.spin_until(lambda: p.states[-1]["alpha"] == args.new_alpha,
-                             "the state showing the new alpha")
+                result["alpha_out_of_range_accepted"] = p.set_param("alpha", 2.0)
+                result["seed_not_an_integer_accepted"] = p.set_param("seed", 0.5)
+                result["alpha_accepted"] = p.set_param("alpha", args.new_alpha)
+                result["seed_accepted"] = p.set_param("seed", args.new_seed)
+                p.spin_until(lambda: p.states[-1]["alpha"] == args.new_alpha
+                             and p.states[-1]["seed"] == args.new_seed,
+                             "the state showing the new alpha and seed")
             st = p.states[-1]
             unsafe = set(st["unsafe"]["human"])
             choices = [a for a in st["available"] if a not in unsafe]

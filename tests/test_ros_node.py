@@ -149,6 +149,7 @@ def test_fifty_moves_through_the_topics(grid_file: Path, node_factory: Any) -> N
     assert all(e["step"] == 0 and e["turn"] == "human" for e in errors)
     assert out["bad_new_states"] == [0] * len(bad)
     assert out["alpha_out_of_range_accepted"] is False and out["alpha_accepted"] is True
+    assert out["seed_not_an_integer_accepted"] is False and out["seed_accepted"] is True
 
     # Replay the moves on a controller of our own.
     sent = [e["data"] for e in log if e["topic"] == "sent"][len(bad):]
@@ -166,13 +167,15 @@ def test_fifty_moves_through_the_topics(grid_file: Path, node_factory: Any) -> N
         if local.turn == "robot":
             assert ri < len(robot), f"no robot action received for step {step}"
             assert robot[ri] in local.allowed("robot"), (step, robot[ri])
-            local.step_edge(local.find(robot[ri]))  # type: ignore[arg-type]
+            # the same seed, the same choice: the node's robot is the controller's
+            assert local.robot() == robot[ri], step
             ri += 1
             players.append("robot")
             continue
-        if hi == 30 and alpha_set_at is None:  # the player set alpha before its 31st move
+        if hi == 30 and alpha_set_at is None:  # the player set the parameters before move 31
             alpha_set_at = step
             local.alpha = 1.0
+            local.reseed(77)
         elif step > 0:  # the first feedback went out before the player subscribed
             assert feedback[step] == bridge.feedback(), step
         if step in states:
