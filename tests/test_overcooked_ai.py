@@ -26,7 +26,7 @@ def test_bundled_directories_are_what_the_generator_writes(tmp_path: Path) -> No
 
 def test_bundled_grids_are_overcooked_ais_own() -> None:
     """The independent source: the layout files that the overcooked-ai package ships."""
-    utils = pytest.importorskip("overcooked_ai_py.utils", reason="needs hrli[overcooked]")
+    from overcooked_ai_py import utils  # the dev extra installs hrli[overcooked]
     # The package's counter_circuit.layout is a later tomato variant on another grid; the
     # counter circuit of the 2019 paper ships as counter_circuit_o_1order.layout.
     files = {name: name for name in oa.CLASSIC}
@@ -200,3 +200,54 @@ def test_bundled_names_compile_through_the_domain_registry(tmp_path: Path) -> No
     target = tmp_path / "fc.json"
     assert main(["compile", "forced_coordination:incompatible", "-o", str(target)]) == 0
     assert main(["verify", str(target)]) == 0
+
+
+WIDE = '''{
+    "grid": """XXXXXPXXXXXX
+               O1        2S
+               XXXXXDXXXXXX"""
+}
+'''
+
+
+def _play_page(templates: Path) -> str:
+    pytest.importorskip("starlette", reason="hrli play needs the play extra")
+    pytest.importorskip("httpx", reason="Starlette's TestClient needs httpx")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from starlette.testclient import TestClient
+    from hrli.runtime.play import build_session, create_app
+
+    session = build_session(None, None, None, templates_json=str(templates), robot_delay=0.0)
+    app = create_app(session, title="overcooked", allowed_hosts=["testserver"])
+    return TestClient(app).get("/").text
+
+
+def test_play_shows_a_generated_layout_in_the_kitchen_view(tmp_path: Path) -> None:
+    target = tmp_path / "fc.json"
+    assert main(["compile", "forced_coordination:identical", "-o", str(target)]) == 0
+    html = _play_page(target)
+    assert "overcooked view" in html
+    assert html.count('<td class="tile') == 25  # the 5 x 5 grid
+    for tile in ("pot30", "pot41", "onion01", "onion02", "dish03", "serve34", "counter22",
+                 "c11", "c12", "c13", "c31", "c32", "c33"):
+        assert f'data-tile="{tile}"' in html
+    i = html.index('data-tile="c31"')  # cook 1, the robot, starts on (3, 1)
+    assert 'title="robot"' in html[i : i + 400]
+
+
+def test_play_shows_a_kitchen_wider_than_ten_tiles(tmp_path: Path) -> None:
+    layout = _layout(tmp_path, WIDE)
+    out = tmp_path / "wide"
+    assert main(["overcooked", "generate", str(layout), "-o", str(out)]) == 0
+    problem = (out / "problem.pddl").read_text()
+    assert "c1_1" in problem and "pot5_0" in problem and "serve11_1" in problem
+    target = tmp_path / "wide.json"
+    assert main(["compile", str(out / "domain.pddl"), str(out / "problem.pddl"),
+                 str(out / "task-identical.ltl"), "-o", str(target)]) == 0
+    html = _play_page(target)
+    assert html.count('<td class="tile') == 12 * 3
+    j = html.index('data-tile="c10_1"')  # cook 2, the human, starts on (10, 1)
+    assert 'title="human"' in html[j : j + 400]

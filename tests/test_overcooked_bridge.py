@@ -1,4 +1,8 @@
-"""The robot in Overcooked-AI's simulator (hrli.envs.overcooked), cramped room and a new layout."""
+"""The robot in Overcooked-AI's simulator (hrli.envs.overcooked), cramped room and a new layout.
+
+The bridge needs the extra hrli[overcooked]; the dev extra (make test) installs it, so these
+tests run wherever the suite runs, and fail rather than skip without it.
+"""
 
 from __future__ import annotations
 
@@ -11,12 +15,7 @@ import pytest
 import hrli
 from hrli.cli import main
 from hrli.domains import overcooked_ai as oa
-from hrli.errors import HrliError
-
-pytest.importorskip("overcooked_ai_py", reason="the bridge needs hrli[overcooked] (make test "
-                    "installs it)")
-
-from hrli.envs.overcooked import (  # noqa: E402
+from hrli.envs.overcooked import (
     OvercookedBridge,
     ScriptedHuman,
     StateMismatch,
@@ -25,6 +24,7 @@ from hrli.envs.overcooked import (  # noqa: E402
     abstract_state,
     render,
 )
+from hrli.errors import HrliError
 
 ROOT = Path(__file__).resolve().parents[1]
 GALLEY = ROOT / "tests" / "data" / "overcooked" / "galley.layout"

@@ -33,8 +33,10 @@ from hrli.runtime.templates import Templates, action_words
 
 _GRID_ACTION = re.compile(r"(place|remove)-(red|blue) c(\d)(\d)")
 _GRID_ATOM = re.compile(r"\((red|blue) c(\d)(\d)\)")
-_CELL_XY = re.compile(r"c(\d)(\d)")
-_TAIL_XY = re.compile(r"[A-Za-z_-]+?(\d)(\d)")
+# cXY (one digit each), or cX_Y for kitchens wider or taller than ten tiles
+# (the names hrli.domains.overcooked_ai writes; docs/overcooked-ai.md)
+_CELL_XY = re.compile(r"c(?:(\d)(\d)|(\d+)_(\d+))")
+_TAIL_XY = re.compile(r"[A-Za-z-]+?(?:(\d)(\d)|(\d+)_(\d+))")
 _DIGITS = re.compile(r"(\d+)$")
 
 #: interaction schema -> station kind (the station is the action's third argument)
@@ -386,7 +388,10 @@ class KitchenView:
 
 def _xy(pattern: re.Pattern[str], name: str) -> tuple[int, int] | None:
     m = pattern.fullmatch(name)
-    return (int(m.group(1)), int(m.group(2))) if m else None
+    if m is None:
+        return None
+    x, y = (m.group(1), m.group(2)) if m.group(1) is not None else (m.group(3), m.group(4))
+    return int(x), int(y)
 
 
 def _number(obj: str) -> str:
