@@ -367,6 +367,7 @@ class OvercookedBridge:
         base["start_all_orders"] = ONION_ORDERS
         base["start_bonus_orders"] = []
         self.mdp = mdp_module.OvercookedGridworld.from_grid(self.grid, base)
+        self._recipe_class = mdp_module.Recipe
         self.kitchen = Kitchen.from_atoms(ctrl.state, self.grid)
         self.state = self.mdp.get_standard_start_state()
         self.run_record = BridgeRun()
@@ -397,6 +398,12 @@ class OvercookedBridge:
     def _tick(self, cook: int, own: Any) -> tuple[int | None, float]:
         """One joint action: ``own`` for ``cook``, stay for the other.  (delivered size, reward)."""
         action = self._sim_actions()
+        recipe = self._recipe_class
+        if getattr(recipe, "_conf", None) is not self.mdp.recipe_config:
+            # Overcooked-AI keeps cooking times and soup values in class attributes of
+            # Recipe, set by the last gridworld built; another bridge in this process may
+            # have changed them since.
+            recipe.configure(self.mdp.recipe_config)
         joint = [action.STAY, action.STAY]
         joint[cook] = own
         before = self.state

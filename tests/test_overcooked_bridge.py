@@ -167,3 +167,29 @@ def test_cli_run_draws_a_picture(tmp_path: Path, capsys: pytest.CaptureFixture[s
     text = capsys.readouterr().out
     assert "moves 60" in text and "mismatches 0" in text
     assert out.stat().st_size > 0
+
+
+def test_two_bridges_keep_their_own_cooking_times(
+    cramped: dict[str, Any], galley: tuple[oa.Layout, dict[str, Any]]
+) -> None:
+    """Overcooked-AI's recipe settings are class-wide; each bridge restores its own per tick."""
+    layout, files = galley
+    first = _bridge(files, layout, seed=2)  # cook_time 5
+    second = _bridge(cramped, oa.bundled_layout("cramped_room"))  # the default, 20 ticks
+    del second
+    run = first.run(300)
+    assert all(len(r.ticks) <= 2 + 5 for r in run.moves if r.action.startswith("(plate-soup"))
+
+
+def test_experiment_in_the_simulator(tmp_path: Path) -> None:
+    out = tmp_path / "exp"
+    assert main(["experiment", "overcooked", "--layout", "forced_coordination", "--out", str(out),
+                 "--runs", "1", "--alphas", "0", "--max-moves", "60", "--workers", "1",
+                 "--scenarios", "identical", "--progress", "0.9",
+                 "--human-progress", "0.9"]) == 0
+    import csv
+
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    assert sorted(r["variant"] for r in rows) == ["adaptive", "no-feedback", "non-adaptive"]
+    assert all(r["scenario"] == "identical" and int(r["moves"]) <= 60 for r in rows)
+    assert (out / "summary.csv").exists() and (out / "fig_overcooked_identical.png").exists()
