@@ -19,9 +19,13 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hrli import __version__
 from hrli.errors import HrliError
+
+if TYPE_CHECKING:
+    from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -60,6 +64,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         choices=("wait", "error", "lose"),
         default="wait",
         help="what a player with no applicable action does (default: wait)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("explicit", "symbolic", "auto"),
+        default="explicit",
+        help="explicit state arrays, BDDs (symbolic), or auto: symbolic when the explicit "
+        "engine would not fit in memory (docs/symbolic.md; default: explicit)",
     )
     p.add_argument(
         "--max-states",
@@ -122,8 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
         "HOA (spot-state-player 1 = robot) format.",
     )
     p.add_argument("game", metavar="GAME")
-    p.add_argument("-o", "--output", metavar="JSON", help="templates file (default: stdout)")
+    p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    _solver_argument(p)
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -314,6 +326,31 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -> int:
+    """The symbolic backend's statistics and verdict (it writes no templates file)."""
+    if args.output or args.hoa or args.pg:
+        raise HrliError(
+            "the symbolic backend keeps its templates as BDDs in memory and writes no "
+            "templates, HOA or pgsolver file; drop -o/--hoa/--pg, or use --backend explicit",
+        )
+    stats = result.stats
+    if args.stats:
+        print(json.dumps({**stats, "backend": "symbolic",
+                          "seconds": {k: round(v, 4) for k, v in result.timings.items()}},
+                         sort_keys=True))
+    win = result.initial_cooperative
+    alone = result.initial_robot_wins
+    _say(
+        args,
+        f"hrli (symbolic): {stats['states']} states, {stats['automaton_states']} automaton "
+        f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
+        f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
+        f"{f'; the {args.objective} also wins alone' if alone else ''}"
+        f"; {sum(result.timings.values()):.2f} s (no templates file written)",
+    )
+    return EXIT_OK if win else EXIT_NEGATIVE
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
@@ -337,7 +374,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
         ltl_timeout=args.ltl_timeout,
         progress=_progress_default(),
         on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
     )
+    if getattr(result, "backend", "explicit") == "symbolic":
+        return _symbolic_summary(args, result)
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
@@ -411,9 +451,24 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _solver_argument(p: argparse.ArgumentParser) -> None:
+    """``--solver``: its choices and its help come from the one registry."""
+    from hrli.solver.registry import SOLVERS
+
+    lines = "; ".join(f"{i} ({SOLVERS[i].kind}): {SOLVERS[i].description}" for i in sorted(SOLVERS))
+    p.add_argument(
+        "--solver",
+        choices=sorted(SOLVERS),
+        default="cosmo",
+        metavar="NAME",
+        help="a templates solver writes the templates file, a zero-sum solver only the "
+        f"winning regions (default: cosmo). Solvers: {lines}",
+    )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from hrli.compiler.export import dumps, templates_document, write_atomic
-    from hrli.solver.templates import synthesize
+    from hrli.solver.registry import SOLVERS
 
     fmt = args.format
     if fmt == "auto":
@@ -430,14 +485,33 @@ def cmd_solve(args: argparse.Namespace) -> int:
             args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
         )
     parsed = time.perf_counter()
-    pair = synthesize(game)
+    result = SOLVERS[args.solver].factory().solve(game)
     solved = time.perf_counter()
+    timings = None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed}
+    pair = result.templates
+    if pair is None:  # a zero-sum solver: the regions, as oink prints them
+        ids = game.ids if game.ids is not None else range(game.n)
+        regions = {
+            "format": "hrli-regions",
+            "version": 1,
+            "solver": args.solver,
+            "source": {"kind": fmt, "game": args.game},
+            "initial_vertex": int(ids[game.initial]) if game.n else None,
+            "winning_regions": {
+                who: sorted(int(ids[v]) for v in range(game.n) if wins[v])
+                for who, wins in (("robot", result.robot_wins), ("human", result.human_wins))
+            },
+        }
+        if timings is not None:
+            regions["timings"] = timings
+        write_atomic(args.output or "-", dumps(regions))
+        return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
     doc = templates_document(
         game,
         pair,
         source={"kind": fmt, "game": args.game},
         stats={"vertices": game.n, "edges": game.m},
-        timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
+        timings=timings,
     )
     text = dumps(doc)
     write_atomic(args.output or "-", text)
