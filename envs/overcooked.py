@@ -54,7 +54,6 @@ from hrli.runtime.human import SimulatedHuman
 from hrli.runtime.templates import Templates, action_words
 from hrli.runtime.tracker import Tracker
 
-EXTRA = "pip install 'hrli[overcooked]'"
 ROBOT_COOK, HUMAN_COOK = 0, 1
 COOK = {"robot": ROBOT_COOK, "human": HUMAN_COOK}
 POT_CAPACITY = 3
@@ -86,16 +85,13 @@ def _simulator() -> Any:
     import contextlib
     import io
 
-    try:
-        # The package registers a gym environment on import, and gym prints a notice
-        # about itself to stderr; the bridge never uses gym, so the notice is noise.
-        with contextlib.redirect_stderr(io.StringIO()):
-            from overcooked_ai_py.mdp import overcooked_mdp
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise HrliError(
-            f"the Overcooked-AI bridge needs the package overcooked-ai ({EXTRA}): {exc}"
-        ) from None
-    return overcooked_mdp
+    from hrli.envs import require
+
+    # The package registers a gym environment on import, and gym prints a notice about
+    # itself to stderr; the bridge never uses gym, so the notice is noise.
+    with contextlib.redirect_stderr(io.StringIO()):
+        return require("overcooked_ai_py.mdp.overcooked_mdp", "overcooked",
+                       "the Overcooked-AI bridge")
 
 
 def place(name: str) -> tuple[str, tuple[int, int]] | None:
@@ -634,13 +630,13 @@ def render(
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     _simulator()
-    try:
-        with contextlib.redirect_stderr(io.StringIO()):
-            import pygame
-            from overcooked_ai_py.visualization.state_visualizer import StateVisualizer
-        from PIL import Image
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise HrliError(f"pictures of a run need pygame and Pillow ({EXTRA}): {exc}") from None
+    from hrli.envs import require
+
+    with contextlib.redirect_stderr(io.StringIO()):
+        pygame = require("pygame", "overcooked", "pictures of a run")
+        visualizer = require("overcooked_ai_py.visualization.state_visualizer", "overcooked",
+                             "pictures of a run")
+    Image = require("PIL.Image", "overcooked", "pictures of a run")
     from hrli.fileio import write_bytes_atomic
 
     if not path.endswith((".gif", ".png")):
@@ -655,7 +651,7 @@ def render(
     if not picked:
         raise HrliError("no state to draw")
     terrain = [[" " if c in "12" else c for c in row] for row in grid]
-    vis = StateVisualizer(tile_size=tile_size, is_rendering_hud=hud is not None)
+    vis = visualizer.StateVisualizer(tile_size=tile_size, is_rendering_hud=hud is not None)
     frames = []
     for i in picked:
         data = dict(hud[i]) if hud is not None and i < len(hud) else None
