@@ -78,10 +78,29 @@ class LabelCompiler:
         self.derived_preds = gt.normalized.derived
         self.predicates = {p.name: p for p in domain.predicates}
         self.static_true = gt.static_true
+        # A definition used many times (or by a chain of definitions) is
+        # compiled once per argument tuple and shared: without this, each use
+        # re-expands its body, and ``d_i := d_{i-1} & d_{i-1}`` doubles at
+        # every step.  The expression is then a DAG; :func:`evaluate` visits
+        # each shared node once.
+        self.definitions = {d.name: d for d in (task.definitions if task is not None else ())}
+        self.expanded: dict[tuple[str, tuple[str, ...]], LExpr] = {}
+        self.memo: dict[tuple[int, tuple[tuple[str, str], ...]], tuple[m.TFormula, LExpr]] = {}
 
     def compile(self, f: m.TFormula, env: Mapping[str, str] | None = None,
                 depth: int = 0) -> LExpr:
         env = env or {}
+        # Expanded definitions are shared subformulas (a DAG): compile each
+        # (subformula, variable binding) once.
+        memo_key = (id(f), tuple(sorted(env.items())))
+        cached = self.memo.get(memo_key)
+        if cached is not None:
+            return cached[1]
+        result = self._compile(f, env, depth)
+        self.memo[memo_key] = (f, result)  # f kept alive: its id stays unique
+        return result
+
+    def _compile(self, f: m.TFormula, env: Mapping[str, str], depth: int) -> LExpr:
         if depth > 200:
             raise TaskError("definitions nest too deeply (a definition uses itself?)",
                             _pos(f))
@@ -120,14 +139,17 @@ class LabelCompiler:
             return _Count(tuple(parts), f.op, f.bound)
         if isinstance(f, m.TAtom):
             args = tuple(env.get(a, a) for a in f.args)
-            definition = self.task.definition(f.name) if self.task is not None else None
+            definition = self.definitions.get(f.name)
             if definition is not None:
                 if len(definition.params) != len(args):
                     raise TaskError(
                         f"{f.name} takes {len(definition.params)} argument(s), "
                         f"got {len(args)}", _pos(f))
-                inner = dict(zip(definition.params, args, strict=True))
-                return self.compile(definition.body, inner, depth + 1)
+                key = (f.name, args)
+                if key not in self.expanded:
+                    inner = dict(zip(definition.params, args, strict=True))
+                    self.expanded[key] = self.compile(definition.body, inner, depth + 1)
+                return self.expanded[key]
             if f.name not in self.predicates:
                 raise TaskError(f"unknown proposition or predicate {f.name!r}", _pos(f))
             if f.name in self.static:
@@ -152,20 +174,38 @@ def _pos(f: m.TFormula) -> m.SourcePos | None:
     return f.pos if f.pos.line else None
 
 
-def evaluate(expr: LExpr, ev: BatchEval) -> BoolArray:
-    """The value of a compiled proposition on every row of ``ev``'s batch."""
+def evaluate(
+    expr: LExpr, ev: BatchEval, memo: dict[int, BoolArray] | None = None
+) -> BoolArray:
+    """The value of a compiled proposition on every row of ``ev``'s batch.
+
+    ``memo`` (by node identity) keeps the value of every node already
+    evaluated on this batch, so a shared definition costs once.  Values in it
+    are never modified in place.
+    """
+    if memo is None:
+        memo = {}
+    key = id(expr)
+    if key in memo:
+        return memo[key]
     if isinstance(expr, _Node):
-        return ev.value(expr.node)
-    if isinstance(expr, _Not):
-        return ~evaluate(expr.arg, ev)
-    if isinstance(expr, _Count):
+        value = ev.value(expr.node)
+    elif isinstance(expr, _Not):
+        value = ~evaluate(expr.arg, ev, memo)
+    elif isinstance(expr, _Count):
         total = np.zeros(ev.n, dtype=np.int64)
         for p in expr.parts:
-            total += evaluate(p, ev)
-        return np.asarray(_COMPARE[expr.op](total, expr.bound), dtype=bool)
-    values = [evaluate(p, ev) for p in expr.parts]
+            total += evaluate(p, ev, memo)
+        value = np.asarray(_COMPARE[expr.op](total, expr.bound), dtype=bool)
+    else:
+        value = _junction(expr, [evaluate(p, ev, memo) for p in expr.parts], ev.n)
+    memo[key] = value
+    return value
+
+
+def _junction(expr: _Junction, values: list[BoolArray], n: int) -> BoolArray:
     if not values:
-        return np.full(ev.n, expr.op == "and", dtype=bool)
+        return np.full(n, expr.op == "and", dtype=bool)
     out = values[0].copy()
     for v in values[1:]:
         if expr.op == "and":
@@ -190,6 +230,7 @@ def label_states(
     labels = np.zeros((n, len(expressions)), dtype=bool)
     for lo in range(0, n, batch):
         ev = BatchEval(compiled, bits[lo : lo + batch])
+        memo: dict[int, BoolArray] = {}  # shared definitions, once per batch
         for k, expr in enumerate(expressions):
-            labels[lo : lo + batch, k] = evaluate(expr, ev)
+            labels[lo : lo + batch, k] = evaluate(expr, ev, memo)
     return labels

@@ -629,15 +629,9 @@ def parse_pddl(text: str, file: str = "<pddl>") -> list[Domain | Problem]:
 
 
 def _read(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8-sig", errors="strict") as handle:
-            return handle.read()
-    except UnicodeDecodeError as exc:
-        raise HrliError(
-            f"cannot read PDDL file '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from None
-    except OSError as exc:
-        raise HrliError(f"cannot read PDDL file '{path}': {exc.strerror or exc}") from None
+    from hrli.textfile import read_source
+
+    return read_source(path, "PDDL file", PDDLSyntaxError)
 
 
 def load_pddl(
@@ -661,6 +655,27 @@ def load_pddl(
             f"expected a domain and a problem file (one or two paths), got {len(paths)}"
         )
     texts = {path: _read(path) for path in dict.fromkeys(paths)}
+    try:
+        return _load(texts, strict, on_warning)
+    except RecursionError:
+        from hrli.textfile import nesting_error
+
+        # The deepest file is the one that was too deep to recurse through.
+        path = max(texts, key=lambda p: _depth(texts[p]))
+        raise nesting_error(texts[path], path, "PDDL", ";", PDDLSyntaxError) from None
+
+
+def _depth(text: str) -> int:
+    from hrli.textfile import deepest_nesting
+
+    return deepest_nesting(text, ";")[1]
+
+
+def _load(
+    texts: dict[str, str],
+    strict: bool,
+    on_warning: Callable[[PDDLWarning], None] | None,
+) -> tuple[Domain, Problem]:
     domains: list[tuple[Domain, str]] = []
     problems: list[tuple[Problem, str]] = []
     for path, text in texts.items():

@@ -501,12 +501,13 @@ def parse_task(text: str, file: str, domain: Domain, problem: Problem) -> Task:
 
 def load_task(path: str, domain: Domain, problem: Problem) -> Task:
     """Read, parse and check the task file at ``path``."""
+    from hrli.textfile import read_source
+
+    text = read_source(path, "task file", TaskError)
     try:
-        with open(path, encoding="utf-8-sig") as handle:
-            text = handle.read()
-    except UnicodeDecodeError as exc:
-        raise TaskError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-    except OSError as exc:
-        raise TaskError(f"cannot read task file '{path}': {exc.strerror or exc}") from None
-    return parse_task(text, path, domain, problem)
+        return parse_task(text, path, domain, problem)
+    except RecursionError:
+        from hrli.textfile import nesting_error
+
+        raise nesting_error(text, path, "task", "#", TaskError) from None
 

@@ -100,19 +100,29 @@ def expand(atom: TAtom | TFormula, task: Task) -> TFormula:
     would capture an argument is renamed ``v'1``, a name no user can write),
     recursively; predicates and derived predicates stay atoms.  Quantifiers
     and counts are kept: the grounder evaluates them over the objects of
-    their type.  Positions point into the definitions.
+    their type.  Positions point into the definitions.  Subformulas of the
+    result are shared between the uses of one definition (a DAG).
     """
     counter = itertools.count(1)
+    definitions = {d.name: d for d in task.definitions}
+    # One expansion per (definition, arguments), shared by every use: the
+    # result is a DAG, so a chain d_i := d_{i-1} & d_{i-1} stays linear in
+    # size instead of doubling at each step (formulas are immutable).
+    expanded: dict[tuple[str, tuple[str, ...]], TFormula] = {}
 
     def fresh(v: str) -> str:
         return f"{v}'{next(counter)}"
 
     def go(f: TFormula) -> TFormula:
         if isinstance(f, TAtom):
-            d = task.definition(f.name)
+            d = definitions.get(f.name)
             if d is None:
                 return f
-            return go(_substitute(d.body, dict(zip(d.params, f.args, strict=True)), fresh))
+            key = (f.name, f.args)
+            if key not in expanded:
+                mapping = dict(zip(d.params, f.args, strict=True))
+                expanded[key] = go(_substitute(d.body, mapping, fresh))
+            return expanded[key]
         if isinstance(f, TNot):
             return TNot(go(f.arg), f.pos)
         if isinstance(f, TBinary):

@@ -15,10 +15,12 @@ import json
 import math
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from hrli import __version__
 from hrli.errors import HrliError
@@ -571,15 +573,93 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 class Terminated(BaseException):
     """SIGTERM or SIGHUP arrived: unwind (so ``finally`` blocks kill child
-    processes and remove temporary files), then exit 128 + the signal number."""
+    processes and remove temporary files), then exit 128 + the signal number.
 
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
+    One subclass per signal, so that the exception can be raised by its type
+    alone in the command's thread (see :func:`_run_deep`)."""
+
+    signum = 0
+
+
+_TERMINATED: dict[int, type[Terminated]] = {}
+
+
+def _terminated(signum: int) -> type[Terminated]:
+    if signum not in _TERMINATED:
+        _TERMINATED[signum] = type(f"Terminated{signum}", (Terminated,), {"signum": signum})
+    return _TERMINATED[signum]
 
 
 def _raise_terminated(signum: int, _frame: object) -> None:
-    raise Terminated(signum)
+    raise _terminated(signum)()
+
+
+#: The stack and recursion depth commands run with.  The front ends and
+#: evaluators recurse over the input's nesting; 1,000 nested ``(and`` in
+#: PDDL, 500 nested ``!`` in a task, a chain of 1,000 definitions must work.
+#: Deeper input is refused by its reader with a position, and anything that
+#: still recurses too far is reported as input nested too deeply (exit 2).
+COMMAND_STACK_BYTES = 256 << 20
+COMMAND_RECURSION_LIMIT = 30_000
+#: Commands that must run on the main thread (uvicorn installs signal handlers).
+_MAIN_THREAD_COMMANDS = ("play",)
+
+
+def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
+    """Raise ``exc_type`` in ``thread`` at its next bytecode (how Ctrl-C reaches it)."""
+    import ctypes
+
+    if thread.ident is not None:
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(
+            ctypes.c_ulong(thread.ident), ctypes.py_object(exc_type)
+        )
+
+
+def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run the command on a thread with a large stack and a high recursion limit.
+
+    The main thread's stack cannot grow, and a high recursion limit on it
+    would crash the interpreter instead of raising :class:`RecursionError`.
+    Signals reach the main thread, which passes them on as exceptions.
+    """
+    if (
+        args.command in _MAIN_THREAD_COMMANDS
+        or threading.current_thread() is not threading.main_thread()
+    ):
+        return handler(args)
+    outcome: dict[str, Any] = {}
+    done = threading.Event()
+
+    def target() -> None:
+        try:
+            outcome["value"] = handler(args)
+        except BaseException as exc:  # re-raised on the main thread
+            outcome["error"] = exc
+        finally:
+            done.set()
+
+    previous_stack = threading.stack_size(COMMAND_STACK_BYTES)
+    try:
+        worker = threading.Thread(target=target, name="hrli-command", daemon=True)
+        worker.start()
+    finally:
+        threading.stack_size(previous_stack)
+    previous_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(previous_limit, COMMAND_RECURSION_LIMIT))
+    try:
+        # Waiting on an Event, not on join(): an exception that interrupts
+        # Thread.join can leave the thread reported dead while it runs.
+        while not done.is_set():
+            try:
+                done.wait(0.25)
+            except (KeyboardInterrupt, Terminated) as exc:
+                _raise_in(worker, type(exc))
+        worker.join()
+    finally:
+        sys.setrecursionlimit(previous_limit)
+    if "error" in outcome:
+        raise outcome["error"]
+    return int(outcome["value"])
 
 
 def _install_signal_handlers() -> list[tuple[int, object]]:
@@ -601,7 +681,7 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     handler: Callable[[argparse.Namespace], int] = args.run
     saved = _install_signal_handlers()
     try:
-        return handler(args)
+        return _run_deep(handler, args)
     except HrliError as exc:
         print(f"hrli: {exc}", file=sys.stderr)
         return getattr(exc, "exit_code", EXIT_USAGE)
@@ -611,6 +691,13 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     except Terminated as exc:
         print(f"hrli: terminated by {signal.Signals(exc.signum).name}", file=sys.stderr)
         return 128 + exc.signum
+    except RecursionError:
+        print(
+            "hrli: the input is nested too deeply for hrli (formulas, expressions or "
+            "JSON beyond the nesting limits in the README)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     except BrokenPipeError:
         return EXIT_OK
     except MemoryError:

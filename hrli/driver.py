@@ -7,11 +7,11 @@ library entry point :func:`hrli.compile` is the same function.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -140,15 +140,22 @@ def state_atoms(graph: Any) -> list[list[str]]:
 
 
 def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
-    """Tell PDDL files from the task file by content: PDDL starts with ``(``."""
+    """Tell PDDL files from the task file by content.
+
+    A PDDL file starts with ``(`` (after comments), or, if damaged, still
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword``; anything
+    else is the task file.  Files are decoded as
+    their readers will decode them (:func:`hrli.textfile.read_source`), so a
+    domain with a byte-order mark is still PDDL, and a UTF-16, empty or
+    binary file is refused by name instead of being taken for the task.
+    """
+    from hrli.textfile import read_source
+
     pddl: list[str] = []
     task: str | None = None
     for p in paths:
-        try:
-            text = Path(p).read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-        if _first_token(text) == "(":
+        text = read_source(p, "input file")
+        if _first_token(text) == "(" or _DEFINE.search(text):
             pddl.append(p)
         elif task is None:
             task = p
@@ -161,6 +168,11 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     if len(pddl) > 2:
         raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
     return pddl, task
+
+
+# Forms only PDDL has: a task formula never opens a parenthesis with a
+# PDDL keyword.
+_DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
 def _first_token(text: str) -> str:

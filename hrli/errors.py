@@ -16,6 +16,7 @@ import it.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -46,6 +47,52 @@ def byte_position(path: str, data: bytes, offset: int) -> tuple[SourcePos, str]:
 def utf8_message(data: bytes, exc: UnicodeDecodeError) -> str:
     """What is wrong with bytes that are not UTF-8, for an error message."""
     return f"not UTF-8 text: byte 0x{data[exc.start]:02x} ({exc.reason})"
+
+
+#: How deep JSON input may nest before hrli stops reading it (templates
+#: files and logs nest a handful of levels).
+MAX_JSON_DEPTH = 200
+
+_JSON_TOKENS = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
+
+
+def json_too_deep(text: str) -> tuple[int, int] | None:
+    """``(line, column)`` where ``text`` nests beyond :data:`MAX_JSON_DEPTH`, if it does.
+
+    Python's JSON parser recurses once per level, so a document of 100,000
+    nested brackets would exhaust the stack; readers call this first (it is
+    linear and allocates nothing per level).
+    """
+    if text.count("[") + text.count("{") <= MAX_JSON_DEPTH:
+        return None
+    depth = 0
+    for m in _JSON_TOKENS.finditer(text):
+        token = m.group()
+        if token in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                at = m.start()
+                return text.count("\n", 0, at) + 1, at - (text.rfind("\n", 0, at) + 1) + 1
+        elif token in "]}":
+            depth -= 1
+    return None
+
+
+def parse_json(text: str, path: str, error: type[HrliError] | None = None) -> object:
+    """``json.loads`` with user errors that name ``path``, line and column:
+    invalid JSON, and JSON nested deeper than :data:`MAX_JSON_DEPTH`."""
+    import json
+
+    cls = error or HrliError
+    deep = json_too_deep(text)
+    if deep is not None:
+        raise cls(
+            f"{path}:{deep[0]}:{deep[1]}: JSON nested more than {MAX_JSON_DEPTH} levels deep"
+        )
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise cls(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from None
 
 
 class HrliError(Exception):

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 from types import TracebackType
 from typing import Any
 
-from hrli.errors import HrliError
+from hrli.errors import HrliError, parse_json
 from hrli.fileio import OutputFile
 from hrli.runtime.templates import Templates
 from hrli.runtime.tracker import Tracker
@@ -160,10 +160,7 @@ def _lines(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     for number, line in enumerate(raw, start=1):
         if not line.strip():
             continue
-        try:
-            doc = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise HrliError(f"{p}:{number}: not a JSON line: {exc.msg}") from None
+        doc = parse_json(line, f"{p}:{number}")
         if not isinstance(doc, dict) or doc.get("kind") not in ("run", "step"):
             raise HrliError(f"{p}:{number}: not an hrli event (no \"kind\": run|step)")
         docs.append(doc)

@@ -22,7 +22,6 @@ positions):
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,7 +30,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError
+from hrli.errors import TemplateFileError, parse_json
 
 FORMAT = "hrli-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -233,13 +232,12 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         path = os.fspath(source)
         try:
             with open(path, encoding="utf-8") as handle:
-                doc = json.load(handle)
+                text = handle.read()
         except OSError as exc:
             raise TemplateFileError(f"cannot read {path}: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-            ) from None
+        except UnicodeDecodeError as exc:
+            raise TemplateFileError(f"{path}: not UTF-8 text ({exc.reason})") from None
+        doc = parse_json(text, path, TemplateFileError)
     return _build(doc, path)
 
 

@@ -10,14 +10,13 @@ turns vertex ids into positions.  A malformed file raises
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError
+from hrli.errors import TemplateFileError, parse_json
 
 __all__ = ["LiveGroupSpec", "TemplateSpec", "VerifierInput", "load_templates", "parse_templates"]
 
@@ -95,12 +94,7 @@ def load_templates(path: str) -> VerifierInput:
         raise TemplateFileError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise TemplateFileError(f"{path}: not UTF-8 text: {exc.reason}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise TemplateFileError(
-            f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-        ) from None
+    doc = parse_json(text, str(path), TemplateFileError)
     return parse_templates(doc, path)
 
 

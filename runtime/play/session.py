@@ -30,7 +30,6 @@ never overwritten.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import re
@@ -41,7 +40,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import IO, Any
 
-from hrli.errors import HrliError
+from hrli.errors import HrliError, parse_json
 from hrli.fileio import write_text_atomic
 from hrli.runtime.events import EVENTS_FORMAT, EVENTS_VERSION, StepEvent, dumps_line
 from hrli.runtime.feedback import NO_FEEDBACK, Feedback, FeedbackMonitor
@@ -544,10 +543,7 @@ class PlaySession:
 
 def load_document(text: str) -> dict[str, Any]:
     """Parse a templates document (a JSON text)."""
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise HrliError(f"templates JSON: line {exc.lineno}: {exc.msg}") from None
+    doc = parse_json(text, "templates JSON")
     if not isinstance(doc, dict):
         raise HrliError("templates JSON: the document must be an object")
     return doc
