@@ -22,6 +22,8 @@ positions):
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,7 +32,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError, parse_json
+from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
+from hrli.fileio import read_regular
 
 FORMAT = "hrli-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -121,6 +124,9 @@ class Templates:
     status: Mapping[str, Any]
     raw_stats: Mapping[str, Any]
     _vertex_of: Mapping[tuple[int, int], int]
+    #: SHA-256 of the file's bytes (None when built from a mapping): what event logs
+    #: record, so that a replay can tell the file it was played on from another one
+    digest: str | None = None
 
     # ----------------------------------------------------------------- queries
     @property
@@ -231,13 +237,16 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
     else:
         path = os.fspath(source)
         try:
-            with open(path, encoding="utf-8") as handle:
-                text = handle.read()
-        except OSError as exc:
-            raise TemplateFileError(f"cannot read {path}: {exc.strerror}") from None
+            data = read_regular(path, what="templates file")
+        except HrliError as exc:
+            raise TemplateFileError(str(exc)) from None
+        try:
+            text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise TemplateFileError(f"{path}: not UTF-8 text ({exc.reason})") from None
+            pos, _ = byte_position(path, data, exc.start)
+            raise TemplateFileError(f"{pos}: not UTF-8 text ({exc.reason})") from None
         doc = parse_json(text, path, TemplateFileError)
+        return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
 
 
