@@ -143,8 +143,8 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     """Tell PDDL files from the task file by content.
 
     A PDDL file starts with ``(`` (after comments), or, if damaged, still
-    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword``; anything
-    else is the task file.  Files are decoded as
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword`` outside
+    comments; anything else is the task file.  Files are decoded as
     their readers will decode them (:func:`hrli.textfile.read_source`), so a
     domain with a byte-order mark is still PDDL, and a UTF-16, empty or
     binary file is refused by name instead of being taken for the task.
@@ -155,7 +155,7 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     task: str | None = None
     for p in paths:
         text = read_source(p, "input file")
-        if _first_token(text) == "(" or _DEFINE.search(text):
+        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
             pddl.append(p)
         elif task is None:
             task = p
@@ -172,6 +172,7 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
 
 # Forms only PDDL has: a task formula never opens a parenthesis with a
 # PDDL keyword.
+_COMMENTS = re.compile(r"[;#][^\n]*")  # PDDL's and the task language's
 _DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
