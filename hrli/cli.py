@@ -20,10 +20,13 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hrli import __version__
 from hrli.errors import HrliError
+
+if TYPE_CHECKING:
+    from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -62,6 +65,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         choices=("wait", "error", "lose"),
         default="wait",
         help="what a player with no applicable action does (default: wait)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("explicit", "symbolic", "auto"),
+        default="explicit",
+        help="explicit state arrays, BDDs (symbolic), or auto: symbolic when the explicit "
+        "engine would not fit in memory (docs/symbolic.md; default: explicit)",
     )
     p.add_argument(
         "--max-states",
@@ -269,6 +279,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=cmd_experiment)
 
+    p = sub.add_parser(
+        "ros",
+        help="run the adaptive robot as the ROS 2 node hrli_robot",
+        description="Start the ROS 2 node hrli_robot on a robot's templates file: it reads "
+        "the human's moves on hrli/human_action and publishes hrli/robot_action, "
+        "hrli/feedback and hrli/state (docs/runtime.md, 'ROS 2'). Needs the 'ros' extra.",
+    )
+    p.add_argument("templates", metavar="TEMPLATES", help="the robot's templates file")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold in [0, 1] (ROS parameter 'alpha')")
+    p.add_argument("--seed", type=int, help="seed of the robot's choices (ROS parameter 'seed')")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                   metavar="ARG", help="the rest are ROS's own arguments, e.g. "
+                   "--ros-args -r __ns:=/arm (a namespace for every topic)")
+    p.set_defaults(run=cmd_ros)
+
     from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
 
     add_overcooked_parsers(sub)
@@ -317,6 +343,31 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -> int:
+    """The symbolic backend's statistics and verdict (it writes no templates file)."""
+    if args.output or args.hoa or args.pg:
+        raise HrliError(
+            "the symbolic backend keeps its templates as BDDs in memory and writes no "
+            "templates, HOA or pgsolver file; drop -o/--hoa/--pg, or use --backend explicit",
+        )
+    stats = result.stats
+    if args.stats:
+        print(json.dumps({**stats, "backend": "symbolic",
+                          "seconds": {k: round(v, 4) for k, v in result.timings.items()}},
+                         sort_keys=True))
+    win = result.initial_cooperative
+    alone = result.initial_robot_wins
+    _say(
+        args,
+        f"hrli (symbolic): {stats['states']} states, {stats['automaton_states']} automaton "
+        f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
+        f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
+        f"{f'; the {args.objective} also wins alone' if alone else ''}"
+        f"; {sum(result.timings.values()):.2f} s (no templates file written)",
+    )
+    return EXIT_OK if win else EXIT_NEGATIVE
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import split_inputs
 
@@ -340,7 +391,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
         ltl_timeout=args.ltl_timeout,
         progress=_progress_default(),
         on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
     )
+    if getattr(result, "backend", "explicit") == "symbolic":
+        return _symbolic_summary(args, result)
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
@@ -520,6 +574,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     args.root = args.domains or str(root())
     return main_experiment_cli(args)
+
+
+def cmd_ros(args: argparse.Namespace) -> int:
+    from hrli.envs.ros import main_ros
+
+    ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
+    return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
 
 
 def _name_stem(files: Sequence[str]) -> str | None:
@@ -810,7 +871,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def compile_main(argv: Sequence[str] | None = None) -> int:
-    """``hrli-compile …`` is ``hrli compile …`` (the design card's name)."""
+    """``hrli-compile …`` is ``hrli compile …``, under the name of a standalone compiler."""
     parser = build_parser()
     args = list(sys.argv[1:] if argv is None else argv)
     if args and args[0] in ("-h", "--help"):
