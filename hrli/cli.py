@@ -326,13 +326,18 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
-def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -> int:
-    """The symbolic backend's statistics and verdict (it writes no templates file)."""
-    if args.output or args.hoa or args.pg:
-        raise HrliError(
-            "the symbolic backend keeps its templates as BDDs in memory and writes no "
-            "templates, HOA or pgsolver file; drop -o/--hoa/--pg, or use --backend explicit",
-        )
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
+                      stem: str | None, task_path: str) -> int:
+    """Write the symbolic templates file (docs/symbolic.md) and print the verdict."""
+    from hrli.compiler.export import write_atomic
+
+    if args.hoa or args.pg:
+        raise HrliError("the symbolic backend writes no HOA or pgsolver game (it has no "
+                        "explicit vertices); drop --hoa/--pg, or use --backend explicit")
+    start = time.perf_counter()
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.bdd")
+    write_atomic(out, result.to_text())
+    result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:
         print(json.dumps({**stats, "backend": "symbolic",
@@ -346,7 +351,7 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -
         f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
         f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
         f"{f'; the {args.objective} also wins alone' if alone else ''}"
-        f"; {sum(result.timings.values()):.2f} s (no templates file written)",
+        f"; {sum(result.timings.values()):.2f} s" + ("" if out == "-" else f" → {out}"),
     )
     return EXIT_OK if win else EXIT_NEGATIVE
 
@@ -377,7 +382,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         backend=getattr(args, "backend", "explicit"),
     )
     if getattr(result, "backend", "explicit") == "symbolic":
-        return _symbolic_summary(args, result)
+        return _symbolic_summary(args, result, stem, task_path)
     start = time.perf_counter()
     text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")

@@ -77,6 +77,13 @@ class SymbolicCompileResult:
             "turn_variable": TURN,
         }
 
+    def to_text(self) -> str:
+        """The symbolic templates file (docs/symbolic.md, "The file")."""
+        from hrli.compiler.symbolic_export import symbolic_document
+
+        return symbolic_document(self.product, self.templates, objective=self.objective,
+                                 source=self.source)
+
     @property
     def initial_cooperative(self) -> bool:
         g = self.product.game

@@ -43,8 +43,17 @@ def load(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templates:
     """Read and validate a templates file (docs/format.md): a path or a parsed JSON object.
 
     The same as :func:`hrli.runtime.templates.load_templates`; raises
-    :class:`hrli.errors.TemplateFileError` naming the offending key.
+    :class:`hrli.errors.TemplateFileError` naming the offending key.  A
+    symbolic templates file (``hrli compile --backend symbolic``,
+    docs/symbolic.md) gives a lazily enumerated view of its game.
     """
+    if isinstance(source, (str, os.PathLike)):
+        from hrli.runtime.symbolic_templates import is_symbolic_path, load_symbolic_templates
+
+        if is_symbolic_path(source):
+            from hrli.runtime.symbolic_view import SymbolicView
+
+            return SymbolicView(load_symbolic_templates(source))
     return load_templates(source)
 
 

@@ -10,6 +10,7 @@ reachability, never the state space or the solver.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -118,19 +119,22 @@ def _grid_files() -> list[str]:
     return [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
 
 
-def test_cli_backend_symbolic(capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_backend_symbolic(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     """The CLI's symbolic statistics equal the explicit ones (6,799 states by hand,
-    docs/grounding.md), and a templates file is refused with exit code 2."""
+    docs/grounding.md); an explicit game file is refused with exit code 2."""
     import json
 
     from hrli.cli import main
 
-    assert main(["compile", *_grid_files(), "--backend", "symbolic", "--stats", "-q"]) == 0
+    out = tmp_path / "grid.templates.bdd"
+    assert main(["compile", *_grid_files(), "--backend", "symbolic", "--stats", "-q",
+                 "-o", str(out)]) == 0
+    assert out.read_text().startswith("{")
     stats = json.loads(capsys.readouterr().out)
     assert (stats["states"], stats["vertices"], stats["edges"]) == (6799, 6799, 32058)
     assert stats["cooperative_vertices"] == 6799 and stats["zero_sum_vertices"] == 0
-    assert main(["compile", *_grid_files(), "--backend", "symbolic", "-o", "x.json"]) == 2
-    assert "writes no templates" in capsys.readouterr().err
+    assert main(["compile", *_grid_files(), "--backend", "symbolic", "--pg", "x.pg"]) == 2
+    assert "writes no HOA or pgsolver" in capsys.readouterr().err
 
 
 def test_auto_backend_picks_by_memory(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -142,3 +146,122 @@ def test_auto_backend_picks_by_memory(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(symbolic_result, "available_memory", lambda: 1 << 20)
     result = hrli.compile(*_grid_files(), backend="auto")
     assert result.backend == "symbolic" and result.stats["states"] == 6799
+
+
+def _vertex_tuples(graph: Any, product: Any, sp: Any, st: Any) -> list[tuple[bool, ...]]:
+    """Each explicit product vertex as the file's variable tuple."""
+    pos = {v: i for i, v in enumerate(st.variables)}
+    bits = np.asarray(graph.bits, dtype=np.uint64)
+    out = []
+    for v in range(len(product.state)):
+        g, q = int(product.state[v]), int(product.automaton_state[v])
+        row = [False] * len(st.variables)
+        row[pos["(turn)"]] = bool(graph.owner[g])
+        for i, f in enumerate(graph.fluents):
+            row[pos[f]] = bool((int(bits[g, i >> 6]) >> (i & 63)) & 1)
+        for j, name in enumerate(sp.q_bits):
+            row[pos[name]] = bool((q >> j) & 1)
+        out.append(tuple(row))
+    return out
+
+
+@pytest.mark.parametrize("formula", ["G F (adj & major)", "F G adj | G F diag"])
+def test_file_answers_equal_explicit(tmp_path: Path, formula: str) -> None:
+    """The written file, read back without any BDD package, answers every query
+    at every vertex as the explicit templates do."""
+    from hrli.compiler.symbolic_export import symbolic_document
+    from hrli.runtime.symbolic_templates import load_symbolic_templates
+
+    domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
+    task = parse_task(GRID_HEAD + f"robot: {formula}\n", "task.ltl", domain, problem)
+    assert task.robot is not None
+    automaton = translate(task.robot, tuple(n for n, _ in propositions(task)))
+    graph = build_state_graph(domain, problem, task)
+    product = build_product(graph, automaton)
+    game = product.game
+    pair = synthesize(game)
+    sp = build_symbolic_product(build_symbolic_domain(domain, problem, task), automaton)
+    path = tmp_path / "t.bdd"
+    path.write_text(symbolic_document(sp, symbolic.synthesize(sp.game), objective="robot"))
+    st = load_symbolic_templates(path)
+    vt = _vertex_tuples(graph, product, sp, st)
+    assert st.initial == vt[game.initial]
+    move = {a: k for k, a in enumerate(st.actions)}
+    edge_move = [move[graph.actions[int(graph.edge_action[int(d)])]]
+                 for d in product.domain_edge]
+    for v in range(game.n):
+        x = vt[v]
+        assert st.is_vertex(x) and st.cooperative(x) == bool(pair.cooperative[v])
+        assert st.zero_sum(x) == bool(pair.robot_wins[v])
+        edges = list(range(int(game.offsets[v]), int(game.offsets[v + 1])))
+        assert st.enabled(x) == sorted(edge_move[e] for e in edges)
+        for e in edges:
+            assert st.successor(x, edge_move[e]) == vt[int(game.targets[e])]
+    for player, tpl in (("robot", pair.robot), ("human", pair.human)):
+        unsafe, co_live = set(tpl.unsafe), set(tpl.co_live)
+        groups: dict[frozenset[int], set[int]] = {}
+        for lg in tpl.live_groups:
+            groups.setdefault(frozenset(lg.edges), set()).update(pair.conditions[lg.condition])
+        got: dict[frozenset[int], set[int]] = {}
+        for e in range(game.m):
+            x, k = vt[int(game.source[e])], edge_move[e]
+            want = "unsafe" if e in unsafe else "co-live" if e in co_live else "allowed"
+            assert st.status(player, x, [k])[k] == want
+        for i, (_, per_move) in enumerate(st.template(player).live_groups):
+            members = frozenset(e for e in range(game.m)
+                                if st.holds(per_move[edge_move[e]], vt[int(game.source[e])]))
+            cond = {v for v in range(game.n) if st.in_condition(player, i, vt[v])}
+            got.setdefault(members, set()).update(cond)
+        assert got == groups
+
+
+@pytest.mark.parametrize("live_rule", ["every-skip", "lasso"])
+def test_controller_plays_the_same_on_both_files(tmp_path: Path, live_rule: str) -> None:
+    """The same seeds give the same interaction on the explicit and the symbolic
+    file: actions, violations, feedback and the monitor's frequency, move by move."""
+    import random
+
+    import hrli
+    from hrli.cli import main
+
+    text = GRID_HEAD + "robot: F G adj | G F diag\n"
+    task = tmp_path / "task.ltl"
+    task.write_text(text)
+    files = [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(task)]
+    main(["compile", *files, "-q", "-o", str(tmp_path / "t.json")])
+    main(["compile", *files, "-q", "--backend", "symbolic", "-o", str(tmp_path / "t.bdd")])
+    runs = []
+    for name in ("t.json", "t.bdd"):
+        ctrl = hrli.Controller(hrli.load(tmp_path / name), alpha=0.1, seed=3,
+                               live_rule=live_rule)
+        rng = random.Random(5)
+        log = []
+        for _ in range(300):
+            if ctrl.turn == "robot":
+                allowed = tuple(ctrl.allowed("robot"))
+                log.append(("robot", allowed, ctrl.robot()))
+            else:
+                fb = ctrl.feedback()
+                action = rng.choice(ctrl.available())
+                log.append(("human", action, tuple(fb.messages), tuple(fb.unsafe),
+                            tuple(ctrl.human(action)), round(ctrl.frequency, 9)))
+            log.append((tuple(ctrl.state), ctrl.cooperative, ctrl.priority, ctrl.outcome))
+        runs.append(log)
+    assert runs[0] == runs[1]
+
+
+def test_bad_symbolic_file_names_the_line(tmp_path: Path) -> None:
+    from hrli.cli import main
+    from hrli.errors import TemplateFileError
+    from hrli.runtime.symbolic_templates import load_symbolic_templates
+
+    path = tmp_path / "t.bdd"
+    assert main(["compile", *_grid_files(), "-q", "--backend", "symbolic", "-o", str(path)]) == 0
+    lines = path.read_text().split("\n")
+    bad = tmp_path / "bad.bdd"
+    bad.write_text("\n".join([lines[0], lines[1], "3 0 7 1", *lines[3:]]))
+    with pytest.raises(TemplateFileError, match=r"bad\.bdd:3: child 7"):
+        load_symbolic_templates(bad)
+    bad.write_text("\n".join(lines[:5]))
+    with pytest.raises(TemplateFileError, match=r"bad\.bdd:1: 'nodes' says"):
+        load_symbolic_templates(bad)
