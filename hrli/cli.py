@@ -278,6 +278,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=cmd_experiment)
 
+    p = sub.add_parser(
+        "ros",
+        help="run the adaptive robot as the ROS 2 node hrli_robot",
+        description="Start the ROS 2 node hrli_robot on a robot's templates file: it reads "
+        "the human's moves on hrli/human_action and publishes hrli/robot_action, "
+        "hrli/feedback and hrli/state (docs/runtime.md, 'ROS 2'). Needs the 'ros' extra.",
+    )
+    p.add_argument("templates", metavar="TEMPLATES", help="the robot's templates file")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold in [0, 1] (ROS parameter 'alpha')")
+    p.add_argument("--seed", type=int, help="seed of the robot's choices (ROS parameter 'seed')")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                   metavar="ARG", help="the rest are ROS's own arguments, e.g. "
+                   "--ros-args -r __ns:=/arm (a namespace for every topic)")
+    p.set_defaults(run=cmd_ros)
+
     from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
 
     add_overcooked_parsers(sub)
@@ -564,6 +580,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return main_experiment_cli(args)
 
 
+def cmd_ros(args: argparse.Namespace) -> int:
+    from hrli.envs.ros import main_ros
+
+    ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
+    return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
+
+
 def _name_stem(files: Sequence[str]) -> str | None:
     """``overcooked-compatible`` for ``overcooked:compatible``: the default output's name."""
     from hrli.domains import is_name
@@ -767,7 +790,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def compile_main(argv: Sequence[str] | None = None) -> int:
-    """``hrli-compile …`` is ``hrli compile …`` (the design card's name)."""
+    """``hrli-compile …`` is ``hrli compile …``, under the name of a standalone compiler."""
     parser = build_parser()
     args = list(sys.argv[1:] if argv is None else argv)
     if args and args[0] in ("-h", "--help"):
