@@ -36,7 +36,6 @@ derived atom changes.
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from hrli import progress as progress_display
 from hrli.compiler.ground_formula import AND, CONST, LIT, TRUE, FormulaTable
 from hrli.compiler.reachability import GroundTask
 from hrli.errors import HrliError, InternalError, LimitExceeded
@@ -520,7 +520,7 @@ def _explore(
                 )
             if report is not None:
                 now = time.perf_counter()
-                if now - last_report >= 0.5 and now - start >= 1.0:
+                if now - last_report >= 0.5:
                     report(store.n, n_edges, now - start)
                     last_report = now
     except KeyboardInterrupt as exc:
@@ -528,11 +528,13 @@ def _explore(
             f"interrupted: {store.n:,} states found, {head:,} expanded, {n_edges:,} edges "
             f"after {time.perf_counter() - start:.1f} s"
         ) from exc
+    else:
+        if report is not None:  # the final count, for a search that ended within 0.5 s
+            report(store.n, n_edges, time.perf_counter() - start)
+    finally:
+        if isinstance(report, _Bar):
+            report.close()
     seconds = time.perf_counter() - start
-    if report is not None and seconds >= 1.0:
-        report(store.n, n_edges, seconds)
-        if progress is None or progress is True:
-            print(file=sys.stderr)
     n = store.n
     offsets = np.zeros(n + 1, dtype=np.int64)
     if degrees:
@@ -593,22 +595,27 @@ def _unique(keys: npt.NDArray[np.uint64]) -> tuple[npt.NDArray[np.uint64], IntAr
     return ordered[begin], first, inverse
 
 
+class _Bar:
+    """The default reporter: a states counter on stderr (hrli.progress), edges beside it."""
+
+    def __init__(self) -> None:
+        self.bar = progress_display.bar("exploring", unit="states")
+
+    def __call__(self, states: int, edges: int, seconds: float) -> None:
+        self.bar.update(states - self.bar.n)
+        self.bar.set_postfix_str(f"{edges:,} edges")
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def _progress_reporter(progress: Progress | bool | None) -> Progress | None:
+    """A callable is used as it is; ``True``/``False``/``None`` follow :mod:`hrli.progress`."""
     if callable(progress):
         return progress
-    if progress is False or (progress is None and not sys.stderr.isatty()):
+    if not progress_display.enabled(progress):
         return None
-
-    def show(states: int, edges: int, seconds: float) -> None:
-        rate = states / seconds if seconds > 0 else 0.0
-        print(
-            f"\rexploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s",
-            end="",
-            file=sys.stderr,
-            flush=True,
-        )
-
-    return show
+    return _Bar()
 
 
 def derived_of(compiled: Compiled) -> Callable[[Bits], BoolArray]:

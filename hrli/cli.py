@@ -19,7 +19,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from hrli import __version__
+from hrli import __version__, progress
 from hrli.errors import HrliError
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -87,7 +87,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave timings out of the JSON (byte-identical output across runs)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -244,9 +246,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
     p.add_argument("--list", action="store_true", help="list the bundled names instead")
     p.add_argument("--force", action="store_true", help="overwrite files that differ")
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
     p.set_defaults(run=cmd_examples)
+    for command in sub.choices.values():
+        _display_arguments(command)
     return parser
+
+
+def _display_arguments(p: argparse.ArgumentParser) -> None:
+    """``-q`` and ``--show-progress`` on every subcommand (hrli.progress)."""
+    if "-q" not in p._option_string_actions:
+        p.add_argument(
+            "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+        )
+    p.add_argument(
+        "--show-progress",
+        action="store_true",
+        help="show progress on stderr even when it is not a terminal (by default progress "
+        "is shown on a terminal only; off with -q)",
+    )
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
@@ -264,10 +284,6 @@ def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
 
 
 # ---------------------------------------------------------------------------
-
-
-def _progress_default() -> bool:
-    return sys.stderr.isatty()
 
 
 def _warn(warning: object) -> None:
@@ -300,19 +316,19 @@ def cmd_compile(args: argparse.Namespace) -> int:
         dead_end=args.dead_end,
         max_states=args.max_states,
         ltl_timeout=args.ltl_timeout,
-        progress=_progress_default(),
         on_warning=_warn,
     )
     start = time.perf_counter()
-    text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
-    write_atomic(out, text)
-    if args.hoa:
-        write_atomic(args.hoa, game_to_hoa(result.game))
-    if args.pg:
-        from hrli.solver.pgsolver import write_pgsolver
+    with progress.stage("export"):
+        text = dumps(result.document(timings=not args.no_timings))
+        write_atomic(out, text)
+        if args.hoa:
+            write_atomic(args.hoa, game_to_hoa(result.game))
+        if args.pg:
+            from hrli.solver.pgsolver import write_pgsolver
 
-        write_atomic(args.pg, write_pgsolver(result.game))
+            write_atomic(args.pg, write_pgsolver(result.game))
     result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:
@@ -369,7 +385,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states, progress=_progress_default()
+        domain, problem, max_states=args.max_states
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -384,18 +400,20 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if fmt == "auto":
         fmt = "hoa" if _looks_like_hoa(args.game) else "pg"
     start = time.perf_counter()
-    if fmt == "hoa":
-        from hrli.compiler.hoa import read_hoa_game
+    with progress.stage("parse"):
+        if fmt == "hoa":
+            from hrli.compiler.hoa import read_hoa_game
 
-        game = read_hoa_game(args.game)
-    else:
-        from hrli.solver.pgsolver import read_pgsolver
+            game = read_hoa_game(args.game)
+        else:
+            from hrli.solver.pgsolver import read_pgsolver
 
-        game = read_pgsolver(
-            args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
-        )
+            game = read_pgsolver(
+                args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
+            )
     parsed = time.perf_counter()
-    pair = synthesize(game)
+    with progress.stage("solve"):
+        pair = synthesize(game)
     solved = time.perf_counter()
     doc = templates_document(
         game,
@@ -427,7 +445,8 @@ def cmd_dump(args: argparse.Namespace) -> int:
 def cmd_verify(args: argparse.Namespace) -> int:
     from hrli.solver.verifier import main_verify
 
-    return main_verify(args.templates)
+    with progress.stage("verify"):
+        return main_verify(args.templates)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -569,6 +588,9 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    progress.configure(
+        False if getattr(args, "quiet", False) else (True if args.show_progress else None)
+    )
     saved = _install_signal_handlers()
     try:
         return handler(args)

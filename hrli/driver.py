@@ -16,20 +16,30 @@ from typing import Any
 
 import numpy as np
 
+from hrli import progress as progress_display
 from hrli.errors import HrliError
 
 
 class Timer:
     """Wall-clock seconds per named stage, in the order the stages ran."""
 
-    def __init__(self) -> None:
+    def __init__(self, show: bool | None = None) -> None:
         self.seconds: dict[str, float] = {}
+        self.show = show
 
     @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
+    def stage(self, name: str, *, display: bool = True) -> Iterator[None]:
+        """Time the block; show its name on stderr while it runs (hrli.progress).
+
+        ``display=False`` for a stage that draws its own progress (grounding).
+        """
         start = time.perf_counter()
         try:
-            yield
+            if display:
+                with progress_display.stage(name, show=self.show):
+                    yield
+            else:
+                yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
 
@@ -200,7 +210,7 @@ def compile_files(
     pddl_paths, task_path = split_inputs(paths)
     if task_path is None:
         raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-    timer = Timer()
+    timer = Timer(progress)
     # Spot starts in its own process now, so its start-up overlaps parsing.
     translator = Translator()
     try:
@@ -215,7 +225,7 @@ def compile_files(
             pending = translator.submit(formula, names, ltl_timeout)
     finally:
         translator.close()
-    with timer.stage("ground"):
+    with timer.stage("ground", display=False):
         graph = build_state_graph(
             domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
         )
