@@ -520,7 +520,7 @@ def _explore(
                 )
             if report is not None:
                 now = time.perf_counter()
-                if now - last_report >= 0.5:
+                if now - last_report >= 0.5 and now - start >= 1.0:
                     report(store.n, n_edges, now - start)
                     last_report = now
     except KeyboardInterrupt as exc:
@@ -529,7 +529,7 @@ def _explore(
             f"after {time.perf_counter() - start:.1f} s"
         ) from exc
     else:
-        if report is not None:  # the final count, for a search that ended within 0.5 s
+        if isinstance(report, _Bar):  # the final count (tqdm draws it only after its delay)
             report(store.n, n_edges, time.perf_counter() - start)
     finally:
         if isinstance(report, _Bar):
