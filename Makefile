@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hrli-installed
 
-.PHONY: demo test lint bench clean browser
+.PHONY: demo test test-corpus lint bench clean browser
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,12 @@ demo: $(STAMP)
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -q
+
+# The corpus tests on every pair of tests/data/pddl, not only the subsets of
+# `make test` (tests/data/README.md); about ten minutes on two cores.
+test-corpus: $(STAMP)
+	HRLI_FULL_CORPUS=1 $(BIN)/python -m pytest -q tests/test_pddl_corpus.py \
+	    tests/test_pddl_roundtrip.py tests/test_ground_corpus.py
 
 # The browser tests of `hrli play` drive Debian's Chromium through Playwright
 # (Playwright's own browser download cannot work offline).  As root with apt,

@@ -45,7 +45,7 @@ _NAME = re.compile(
     r"(?:@(?P<problem>[A-Za-z0-9_][A-Za-z0-9_-]*))?"
 )
 #: Files copied by :func:`copy_examples`: the inputs and their notes.
-_SUFFIXES = (".pddl", ".ltl", ".md", ".txt")
+_SUFFIXES = (".pddl", ".ltl", ".layout", ".md", ".txt")
 
 
 def root() -> Path:

@@ -25,8 +25,6 @@ COSMO = shutil.which("cosmo") or str(Path(sys.executable).parent / "cosmo")
 
 
 def _grid_files() -> tuple[str, str, str]:
-    if not (GRID / "task.ltl").exists():
-        pytest.skip("gridworld files absent")
     return str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")
 
 
@@ -96,12 +94,8 @@ def test_library_entry_point() -> None:
     assert doc["status"] == {"cooperative_win": True, "wins_alone": False}
 
 
-@pytest.mark.parametrize(
-    "name", sorted(p.name for p in CORNER.glob("*")) if CORNER.exists() else ["absent"]
-)
+@pytest.mark.parametrize("name", sorted(p.name for p in CORNER.glob("*")))
 def test_every_corner_game_gets_an_answer_or_a_clear_error(name: str, tmp_path: Path) -> None:
-    if not CORNER.exists():
-        pytest.skip("corpus absent")
     out = tmp_path / "t.json"
     proc = subprocess.run(
         [sys.executable, "-m", "hrli", "solve", str(CORNER / name), "-o", str(out)],

@@ -21,8 +21,6 @@ from hrli.solver.game import HUMAN, ROBOT, ParityGame  # noqa: E402
 
 def corner(name: str) -> str:
     path = CORNER / name
-    if not path.exists():
-        pytest.skip(f"corpus file {path} is absent")
     return str(path)
 
 

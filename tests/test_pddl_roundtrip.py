@@ -7,11 +7,10 @@ and every file of the IPC corpus.
 
 from __future__ import annotations
 
-import json
 import math
 
+import corpus
 import pytest
-from conftest import PDDL_CORPUS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -220,14 +219,12 @@ def test_numbers_survive_exactly() -> None:
 
 # ---------------------------------------------------------------- the corpus
 
-CORPUS = PDDL_CORPUS
+CORPUS = corpus.PDDL
 
 
 def _files() -> list[tuple[str, str]]:
-    manifest = CORPUS / "MANIFEST.json"
-    if not manifest.is_file():
-        return []
-    entries = json.loads(manifest.read_text())
+    """Every file of the pairs this run checks (tests/corpus.py: a subset, or all)."""
+    entries = corpus.pairs()
     files = {(e["domain"], "domain") for e in entries} | {
         (e["problem"], "problem") for e in entries
     }
@@ -237,7 +234,6 @@ def _files() -> list[tuple[str, str]]:
 FILES = _files()
 
 
-@pytest.mark.skipif(not FILES, reason=f"corpus not found at {CORPUS}")
 @pytest.mark.parametrize(("path", "kind"), FILES, ids=[f for f, _ in FILES])
 def test_corpus_file_roundtrip(path: str, kind: str) -> None:
     text = (CORPUS / path).read_text()

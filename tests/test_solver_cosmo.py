@@ -197,8 +197,6 @@ def test_parse_cosmo_output_of_tiny_game() -> None:
 
 
 def _corpus_games() -> list[Path]:
-    if not CORPUS.is_dir():
-        return []
     return sorted(CORPUS.glob("*.pg"))
 
 
@@ -213,8 +211,6 @@ def test_corpus_games_agree_with_cosmo(solver: str, path: Path) -> None:
 
 
 def test_corpus_is_present() -> None:
-    if not CORPUS.is_dir():
-        pytest.skip(f"corpus not found at {CORPUS}")
     assert _corpus_games(), "no .pg games in the corpus"
 
 
@@ -284,9 +280,7 @@ def test_regressions_agree_with_cosmo(solver: str, path: Path) -> None:
 
 
 def test_pgsolver_roundtrip_keeps_ids() -> None:
-    game = read_pgsolver(CORPUS / "corner" / "noncontig.pg") if CORPUS.is_dir() else None
-    if game is None:
-        pytest.skip(f"corpus not found at {CORPUS}")
+    game = read_pgsolver(CORPUS / "corner" / "noncontig.pg")
     again = parse_pgsolver(write_pgsolver(game))
     assert again.ids is not None and list(again.ids) == [0, 5, 10]
     assert list(again.targets) == list(game.targets)
@@ -298,8 +292,6 @@ def test_pgsolver_roundtrip_keeps_ids() -> None:
 @pytest.mark.parametrize("name", ["oddmax.pg", "mm11.pg", "noncontig.pg", "names.pg"])
 def test_corner_games_agree_with_cosmo(name: str) -> None:
     path = CORPUS / "corner" / name
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     text = path.read_text()
     for solver in TEMPLATE_SOLVERS:
         assert compare(solver, text, run_cosmo(text)) == []

@@ -90,8 +90,6 @@ def test_random_games_agree_with_spot(solver: str) -> None:
 )
 def test_corpus_games_agree_with_spot(solver: str, name: str) -> None:
     path = CORPUS / name
-    if not path.exists():
-        pytest.skip(f"corpus game {path} not found")
     game = read_pgsolver(path)
     ours = SOLVERS[solver].factory().solve(game).robot_wins
     where = reachable(game)
@@ -102,8 +100,6 @@ def test_grid_robot_cannot_win_alone_but_cooperation_covers_it() -> None:
     # Corpus README: the grid world is a robot/human game; the issue says the
     # robot cannot win alone and the cooperative region covers the game.
     path = CORPUS / "grid_8x8.pg"
-    if not path.exists():
-        pytest.skip(f"corpus game {path} not found")
     game = read_pgsolver(path)
     assert not spot_robot_region(game)[game.initial]
     pair = SOLVERS["cosmo"].factory().solve(game).templates

@@ -187,8 +187,6 @@ def test_registry() -> None:
 
 def corner(name: str) -> Path:
     path = CORNER / name
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     return path
 
 

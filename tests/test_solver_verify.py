@@ -84,8 +84,6 @@ def test_random_templates_verify(solver: str) -> None:
                                   "spaces.pg", "startline.pg", "noheader.pg"])
 def test_corner_templates_verify(name: str) -> None:
     path = CORNER / name
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     game = read_pgsolver(path)
     pair = SOLVERS["cosmo"].factory().solve(game).templates
     assert pair is not None
@@ -121,8 +119,6 @@ def test_dropping_a_co_live_edge_is_caught() -> None:
     # self-loop 2 -> 2 (priority 1) must be co-live: without it the human may
     # stay at 2 for ever, a losing play that complies with both templates.
     path = CORNER / "oddmax.pg"
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     game = read_pgsolver(path)
     pair = SOLVERS["cosmo"].factory().solve(game).templates
     assert pair is not None

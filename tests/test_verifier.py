@@ -716,8 +716,6 @@ def test_cosmo_corpus_output_verifies() -> None:
     """The corpus's rand_7000 game with CoSMo's printed templates passes every check."""
     pg = GAMES / "rand_7000.pg"
     txt = GAMES / "rand_7000.cosmo.txt"
-    if not pg.exists() or not txt.exists():
-        pytest.skip(f"corpus not found at {GAMES}")
     owner, prio, edges = read_pg(pg)
     region, tpl, conditions = parse_cosmo(txt.read_text(), edges)
     doc = game_doc(owner, prio, edges, cooperative=region, conditions=conditions)
@@ -776,8 +774,6 @@ def test_corpus_reports_do_not_depend_on_the_scc_path(monkeypatch: pytest.Monkey
     from hrli.solver import verify_graph
 
     pg, txt = GAMES / "grid_8x8.pg", GAMES / "grid_8x8.cosmo.txt"
-    if not pg.exists() or not txt.exists():
-        pytest.skip(f"corpus not found at {GAMES}")
     owner, prio, edges = read_pg(pg)
     region, tpl, conditions = parse_cosmo(txt.read_text(), edges)
     doc = game_doc(owner, prio, edges, cooperative=region, conditions=conditions)
