@@ -97,8 +97,8 @@ def test_corpus_games_agree_with_spot(solver: str, name: str) -> None:
 
 
 def test_grid_robot_cannot_win_alone_but_cooperation_covers_it() -> None:
-    # Corpus README: the grid world is a robot/human game; the issue says the
-    # robot cannot win alone and the cooperative region covers the game.
+    # tests/data/README.md: a robot/human grid world.  Spot's zero-sum solution
+    # says the robot cannot win alone; with the human's help it wins everywhere.
     path = CORPUS / "grid_8x8.pg"
     game = read_pgsolver(path)
     assert not spot_robot_region(game)[game.initial]

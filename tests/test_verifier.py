@@ -1,4 +1,4 @@
-"""Tests of the independent verifier (issue 4, "Verifier"; docs/verifier.md).
+"""Tests of the independent verifier (docs/verifier.md).
 
 Expected verdicts come from hand computation (small games drawn in the
 comments), from Spot's Emerson-Lei emptiness check on an automaton that
