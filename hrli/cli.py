@@ -730,6 +730,7 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    previous_display = progress.configured()
     progress.configure(
         False if getattr(args, "quiet", False) else (True if args.show_progress else None)
     )
@@ -768,6 +769,7 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         )
         return EXIT_INTERNAL
     finally:
+        progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
 

@@ -35,6 +35,11 @@ def configure(enabled: bool | None) -> None:
     _mode = enabled
 
 
+def configured() -> bool | None:
+    """The mode :func:`configure` set last (to restore it afterwards)."""
+    return _mode
+
+
 def enabled(override: bool | None = None) -> bool:
     """Whether progress is shown: ``override`` if given, else the configured mode."""
     choice = override if override is not None else _mode

@@ -15,6 +15,7 @@ from hrli.cli import main
 
 @pytest.fixture(autouse=True)
 def _restore_mode() -> object:
+    progress.configure(None)
     yield
     progress.configure(None)
 
