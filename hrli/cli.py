@@ -15,13 +15,14 @@ import json
 import math
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from hrli import __version__
+from hrli import __version__, progress
 from hrli.errors import HrliError
 
 if TYPE_CHECKING:
@@ -99,7 +100,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave timings out of the JSON (byte-identical output across runs)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -307,9 +310,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
     p.add_argument("--list", action="store_true", help="list the bundled names instead")
     p.add_argument("--force", action="store_true", help="overwrite files that differ")
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
     p.set_defaults(run=cmd_examples)
+    for command in sub.choices.values():
+        _display_arguments(command)
     return parser
+
+
+def _display_arguments(p: argparse.ArgumentParser) -> None:
+    """``-q`` and ``--show-progress`` on every subcommand (hrli.progress)."""
+    if "-q" not in p._option_string_actions:
+        p.add_argument(
+            "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+        )
+    p.add_argument(
+        "--show-progress",
+        action="store_true",
+        help="show progress on stderr even when it is not a terminal (by default progress "
+        "is shown on a terminal only; off with -q)",
+    )
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
@@ -329,10 +350,6 @@ def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
 # ---------------------------------------------------------------------------
 
 
-def _progress_default() -> bool:
-    return sys.stderr.isatty()
-
-
 def _warn(warning: object) -> None:
     print(f"hrli: {warning}", file=sys.stderr)
 
@@ -342,13 +359,18 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
-def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -> int:
-    """The symbolic backend's statistics and verdict (it writes no templates file)."""
-    if args.output or args.hoa or args.pg:
-        raise HrliError(
-            "the symbolic backend keeps its templates as BDDs in memory and writes no "
-            "templates, HOA or pgsolver file; drop -o/--hoa/--pg, or use --backend explicit",
-        )
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
+                      stem: str | None, task_path: str) -> int:
+    """Write the symbolic templates file (docs/symbolic.md) and print the verdict."""
+    from hrli.compiler.export import write_atomic
+
+    if args.hoa or args.pg:
+        raise HrliError("the symbolic backend writes no HOA or pgsolver game (it has no "
+                        "explicit vertices); drop --hoa/--pg, or use --backend explicit")
+    start = time.perf_counter()
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.bdd")
+    write_atomic(out, result.to_text())
+    result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:
         print(json.dumps({**stats, "backend": "symbolic",
@@ -362,7 +384,7 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -
         f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
         f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
         f"{f'; the {args.objective} also wins alone' if alone else ''}"
-        f"; {sum(result.timings.values()):.2f} s (no templates file written)",
+        f"; {sum(result.timings.values()):.2f} s" + ("" if out == "-" else f" → {out}"),
     )
     return EXIT_OK if win else EXIT_NEGATIVE
 
@@ -388,22 +410,22 @@ def cmd_compile(args: argparse.Namespace) -> int:
         dead_end=args.dead_end,
         max_states=args.max_states,
         ltl_timeout=args.ltl_timeout,
-        progress=_progress_default(),
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
     )
     if getattr(result, "backend", "explicit") == "symbolic":
-        return _symbolic_summary(args, result)
+        return _symbolic_summary(args, result, stem, task_path)
     start = time.perf_counter()
-    text = dumps(result.document(timings=not args.no_timings))
     out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
-    write_atomic(out, text)
-    if args.hoa:
-        write_atomic(args.hoa, game_to_hoa(result.game))
-    if args.pg:
-        from hrli.solver.pgsolver import write_pgsolver
+    with progress.stage("export"):
+        text = dumps(result.document(timings=not args.no_timings))
+        write_atomic(out, text)
+        if args.hoa:
+            write_atomic(args.hoa, game_to_hoa(result.game))
+        if args.pg:
+            from hrli.solver.pgsolver import write_pgsolver
 
-        write_atomic(args.pg, write_pgsolver(result.game))
+            write_atomic(args.pg, write_pgsolver(result.game))
     result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:
@@ -460,7 +482,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states, progress=_progress_default()
+        domain, problem, max_states=args.max_states
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -490,18 +512,20 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if fmt == "auto":
         fmt = "hoa" if _looks_like_hoa(args.game) else "pg"
     start = time.perf_counter()
-    if fmt == "hoa":
-        from hrli.compiler.hoa import read_hoa_game
+    with progress.stage("parse"):
+        if fmt == "hoa":
+            from hrli.compiler.hoa import read_hoa_game
 
-        game = read_hoa_game(args.game)
-    else:
-        from hrli.solver.pgsolver import read_pgsolver
+            game = read_hoa_game(args.game)
+        else:
+            from hrli.solver.pgsolver import read_pgsolver
 
-        game = read_pgsolver(
-            args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
-        )
+            game = read_pgsolver(
+                args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
+            )
     parsed = time.perf_counter()
-    result = SOLVERS[args.solver].factory().solve(game)
+    with progress.stage("solve"):
+        result = SOLVERS[args.solver].factory().solve(game)
     solved = time.perf_counter()
     timings = None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed}
     pair = result.templates
@@ -552,7 +576,8 @@ def cmd_dump(args: argparse.Namespace) -> int:
 def cmd_verify(args: argparse.Namespace) -> int:
     from hrli.solver.verifier import main_verify
 
-    return main_verify(args.templates)
+    with progress.stage("verify"):
+        return main_verify(args.templates)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -706,15 +731,93 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 class Terminated(BaseException):
     """SIGTERM or SIGHUP arrived: unwind (so ``finally`` blocks kill child
-    processes and remove temporary files), then exit 128 + the signal number."""
+    processes and remove temporary files), then exit 128 + the signal number.
 
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
+    One subclass per signal, so that the exception can be raised by its type
+    alone in the command's thread (see :func:`_run_deep`)."""
+
+    signum = 0
+
+
+_TERMINATED: dict[int, type[Terminated]] = {}
+
+
+def _terminated(signum: int) -> type[Terminated]:
+    if signum not in _TERMINATED:
+        _TERMINATED[signum] = type(f"Terminated{signum}", (Terminated,), {"signum": signum})
+    return _TERMINATED[signum]
 
 
 def _raise_terminated(signum: int, _frame: object) -> None:
-    raise Terminated(signum)
+    raise _terminated(signum)()
+
+
+#: The stack and recursion depth commands run with.  The front ends and
+#: evaluators recurse over the input's nesting; 1,000 nested ``(and`` in
+#: PDDL, 500 nested ``!`` in a task, a chain of 1,000 definitions must work.
+#: Deeper input is refused by its reader with a position, and anything that
+#: still recurses too far is reported as input nested too deeply (exit 2).
+COMMAND_STACK_BYTES = 256 << 20
+COMMAND_RECURSION_LIMIT = 30_000
+#: Commands that must run on the main thread (uvicorn installs signal handlers).
+_MAIN_THREAD_COMMANDS = ("play",)
+
+
+def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
+    """Raise ``exc_type`` in ``thread`` at its next bytecode (how Ctrl-C reaches it)."""
+    import ctypes
+
+    if thread.ident is not None:
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(
+            ctypes.c_ulong(thread.ident), ctypes.py_object(exc_type)
+        )
+
+
+def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run the command on a thread with a large stack and a high recursion limit.
+
+    The main thread's stack cannot grow, and a high recursion limit on it
+    would crash the interpreter instead of raising :class:`RecursionError`.
+    Signals reach the main thread, which passes them on as exceptions.
+    """
+    if (
+        args.command in _MAIN_THREAD_COMMANDS
+        or threading.current_thread() is not threading.main_thread()
+    ):
+        return handler(args)
+    outcome: dict[str, Any] = {}
+    done = threading.Event()
+
+    def target() -> None:
+        try:
+            outcome["value"] = handler(args)
+        except BaseException as exc:  # re-raised on the main thread
+            outcome["error"] = exc
+        finally:
+            done.set()
+
+    previous_stack = threading.stack_size(COMMAND_STACK_BYTES)
+    try:
+        worker = threading.Thread(target=target, name="hrli-command", daemon=True)
+        worker.start()
+    finally:
+        threading.stack_size(previous_stack)
+    previous_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(previous_limit, COMMAND_RECURSION_LIMIT))
+    try:
+        # Waiting on an Event, not on join(): an exception that interrupts
+        # Thread.join can leave the thread reported dead while it runs.
+        while not done.is_set():
+            try:
+                done.wait(0.25)
+            except (KeyboardInterrupt, Terminated) as exc:
+                _raise_in(worker, type(exc))
+        worker.join()
+    finally:
+        sys.setrecursionlimit(previous_limit)
+    if "error" in outcome:
+        raise outcome["error"]
+    return int(outcome["value"])
 
 
 def _install_signal_handlers() -> list[tuple[int, object]]:
@@ -734,9 +837,13 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    previous_display = progress.configured()
+    progress.configure(
+        False if getattr(args, "quiet", False) else (True if args.show_progress else None)
+    )
     saved = _install_signal_handlers()
     try:
-        return handler(args)
+        return _run_deep(handler, args)
     except HrliError as exc:
         print(f"hrli: {exc}", file=sys.stderr)
         return getattr(exc, "exit_code", EXIT_USAGE)
@@ -746,6 +853,13 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     except Terminated as exc:
         print(f"hrli: terminated by {signal.Signals(exc.signum).name}", file=sys.stderr)
         return 128 + exc.signum
+    except RecursionError:
+        print(
+            "hrli: the input is nested too deeply for hrli (formulas, expressions or "
+            "JSON beyond the nesting limits in the README)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     except BrokenPipeError:
         return EXIT_OK
     except MemoryError:
@@ -769,6 +883,7 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         )
         return EXIT_INTERNAL
     finally:
+        progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
 
