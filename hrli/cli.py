@@ -555,8 +555,13 @@ def cmd_dump(args: argparse.Namespace) -> int:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    from hrli.runtime.symbolic_templates import is_symbolic_path
     from hrli.solver.verifier import main_verify
 
+    if is_symbolic_path(args.templates):
+        from hrli.solver.symbolic_verify import main_verify_symbolic
+
+        return main_verify_symbolic(args.templates)
     return main_verify(args.templates)
 
 

@@ -132,7 +132,10 @@ class SymbolicView(Templates):
         set_(self, "propositions", st.propositions)
         set_(self, "initial", self._vertex(st.initial))
         set_(self, "vertex_id", _Lazy(lambda v: v))
-        set_(self, "owner", _Lazy(lambda v: 1 if st.turn(self._vertices[v]) == "human" else 0))
+        # player 0 holds the objective: the robot, or the human in a human-objective file
+        flipped = st.objective == "human"
+        set_(self, "owner", _Lazy(
+            lambda v: int((st.turn(self._vertices[v]) == "human") != flipped)))
         set_(self, "priority", _Priority(lambda v: st.priority(self._vertices[v])))
         set_(self, "vertex_state", _Lazy(lambda v: self._state(self._vertices[v])))
         set_(self, "vertex_automaton_state",

@@ -265,3 +265,56 @@ def test_bad_symbolic_file_names_the_line(tmp_path: Path) -> None:
     bad.write_text("\n".join(lines[:5]))
     with pytest.raises(TemplateFileError, match=r"bad\.bdd:1: 'nodes' says"):
         load_symbolic_templates(bad)
+
+
+def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
+    from hrli.compiler.symbolic_export import symbolic_document
+
+    domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
+    task = parse_task(GRID_HEAD + f"robot: {formula}\n", "task.ltl", domain, problem)
+    assert task.robot is not None
+    automaton = translate(task.robot, tuple(n for n, _ in propositions(task)))
+    sp = build_symbolic_product(build_symbolic_domain(domain, problem, task), automaton)
+    pair = symbolic.synthesize(sp.game)
+    if tamper is not None:
+        pair = tamper(sp.game, pair)
+    path = tmp_path / "t.bdd"
+    path.write_text(symbolic_document(sp, pair, objective="robot"))
+    return path
+
+
+@pytest.mark.parametrize("formula", ["G F (adj & major)", "F G adj | G F diag",
+                                     "adj U (diag & X major)"])
+def test_verify_symbolic_file(tmp_path: Path, formula: str) -> None:
+    """Symbolic checks pass, and agree with the explicit verifier on the enumerated game."""
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    report = verify_symbolic(str(_symbolic_file(tmp_path, formula)))
+    assert report.ok, report.render()
+    assert report.explicit is not None and report.explicit.ok
+    names = {c.name for c in report.checks}
+    assert names == {"ownership", "region", "closure", "robot-moves", "human-moves", "status"}
+
+
+def test_verify_symbolic_catches_tampering(tmp_path: Path) -> None:
+    import dataclasses
+
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    def no_unsafe(game: Any, pair: Any) -> Any:
+        none = tuple(game.bdd.false for _ in game.moves)
+        return dataclasses.replace(pair, robot=dataclasses.replace(pair.robot, unsafe=none),
+                                   human=dataclasses.replace(pair.human, unsafe=none))
+
+    def smaller_region(game: Any, pair: Any) -> Any:
+        x = game.bdd.pick(pair.cooperative, game.variables)
+        assert x is not None
+        return dataclasses.replace(pair, cooperative=pair.cooperative & -game.bdd.minterm(x))
+
+    formula = "adj U (diag & X major)"  # a region with exits (unsafe edges exist)
+    report = verify_symbolic(str(_symbolic_file(tmp_path, formula, no_unsafe)))
+    failed = {c.name for c in report.checks if c.passed is False}
+    assert "closure" in failed and not report.explicit.check("closure").passed
+    report = verify_symbolic(str(_symbolic_file(tmp_path, formula, smaller_region)))
+    failed = {c.name for c in report.checks if c.passed is False}
+    assert "region" in failed and not report.explicit.check("region").passed
