@@ -7,29 +7,39 @@ library entry point :func:`hrli.compile` is the same function.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hrli import progress as progress_display
 from hrli.errors import HrliError
 
 
 class Timer:
     """Wall-clock seconds per named stage, in the order the stages ran."""
 
-    def __init__(self) -> None:
+    def __init__(self, show: bool | None = None) -> None:
         self.seconds: dict[str, float] = {}
+        self.show = show
 
     @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
+    def stage(self, name: str, *, display: bool = True) -> Iterator[None]:
+        """Time the block; show its name on stderr while it runs (hrli.progress).
+
+        ``display=False`` for a stage that draws its own progress (grounding).
+        """
         start = time.perf_counter()
         try:
-            yield
+            if display:
+                with progress_display.stage(name, show=self.show):
+                    yield
+            else:
+                yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
 
@@ -140,15 +150,22 @@ def state_atoms(graph: Any) -> list[list[str]]:
 
 
 def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
-    """Tell PDDL files from the task file by content: PDDL starts with ``(``."""
+    """Tell PDDL files from the task file by content.
+
+    A PDDL file starts with ``(`` (after comments), or, if damaged, still
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword`` outside
+    comments; anything else is the task file.  Files are decoded as
+    their readers will decode them (:func:`hrli.textfile.read_source`), so a
+    domain with a byte-order mark is still PDDL, and a UTF-16, empty or
+    binary file is refused by name instead of being taken for the task.
+    """
+    from hrli.textfile import read_source
+
     pddl: list[str] = []
     task: str | None = None
     for p in paths:
-        try:
-            text = Path(p).read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-        if _first_token(text) == "(":
+        text = read_source(p, "input file")
+        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
             pddl.append(p)
         elif task is None:
             task = p
@@ -161,6 +178,12 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     if len(pddl) > 2:
         raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
     return pddl, task
+
+
+# Forms only PDDL has: a task formula never opens a parenthesis with a
+# PDDL keyword.
+_COMMENTS = re.compile(r"[;#][^\n]*")  # PDDL's and the task language's
+_DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
 def _first_token(text: str) -> str:
@@ -209,7 +232,7 @@ def compile_files(
     from hrli.symbolic_result import check_backend
 
     check_backend(backend)
-    timer = Timer()
+    timer = Timer(progress)
     check_timeout(ltl_timeout)
     # Spot starts in its own process now, so its start-up overlaps parsing;
     # leaving the block kills it on every path (errors, Ctrl-C, SIGTERM).
@@ -233,7 +256,7 @@ def compile_files(
             with timer.stage("automaton"):
                 automaton = pending.result()
         else:
-            with timer.stage("ground"):
+            with timer.stage("ground", display=False):
                 graph = build_state_graph(
                     domain, problem, task, dead_end=dead_end, max_states=max_states,
                     progress=progress,

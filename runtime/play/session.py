@@ -29,7 +29,6 @@ never overwritten.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import re
@@ -40,7 +39,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import IO, Any
 
-from hrli.errors import HrliError, InternalError
+from hrli.errors import HrliError, InternalError, parse_json
 from hrli.runtime.controller import Controller, Move
 from hrli.runtime.events import (
     EVENTS_FORMAT,
@@ -495,10 +494,7 @@ class PlaySession:
 
 def load_document(text: str) -> dict[str, Any]:
     """Parse a templates document (a JSON text)."""
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise HrliError(f"templates JSON: line {exc.lineno}: {exc.msg}") from None
+    doc = parse_json(text, "templates JSON")
     if not isinstance(doc, dict):
         raise HrliError("templates JSON: the document must be an object")
     return doc
