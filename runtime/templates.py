@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import HrliError, TemplateFileError
+from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
 from hrli.fileio import read_regular
 
 FORMAT = "hrli-templates"
@@ -242,15 +241,11 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         except HrliError as exc:
             raise TemplateFileError(str(exc)) from None
         try:
-            doc = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-            ) from None
+            text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
-            ) from None
+            pos, _ = byte_position(path, data, exc.start)
+            raise TemplateFileError(f"{pos}: not UTF-8 text ({exc.reason})") from None
+        doc = parse_json(text, path, TemplateFileError)
         return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
 

@@ -94,9 +94,7 @@ def test_library_entry_point() -> None:
     assert doc["status"] == {"cooperative_win": True, "wins_alone": False}
 
 
-@pytest.mark.parametrize(
-    "name", sorted(p.name for p in CORNER.glob("*"))
-)
+@pytest.mark.parametrize("name", sorted(p.name for p in CORNER.glob("*")))
 def test_every_corner_game_gets_an_answer_or_a_clear_error(name: str, tmp_path: Path) -> None:
     out = tmp_path / "t.json"
     proc = subprocess.run(
