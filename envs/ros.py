@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import json
 import re
+import signal
+import threading
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -256,14 +258,23 @@ def run_node(
     rclpy = require("rclpy", "ros", "hrli ros")
     node_mod = require("rclpy.node", "ros", "hrli ros")
     qos = require("rclpy.qos", "ros", "hrli ros")
-    executors = require("rclpy.executors", "ros", "hrli ros")
+    signals = require("rclpy.signals", "ros", "hrli ros")
     std_msgs = require("std_msgs.msg", "ros", "hrli ros")
     rcl = require("rcl_interfaces.msg", "ros", "hrli ros")
     String = std_msgs.String
 
     ctrl = Controller(templates, alpha=alpha, seed=seed)
     try:
-        rclpy.init(args=["hrli_robot", *ros_args])
+        # Python's own signal handling, not rclpy's: rclpy's handler both shuts the context
+        # down and lets Python raise KeyboardInterrupt, at a moment that depends on timing;
+        # with Python's alone, SIGINT is one KeyboardInterrupt in the loop below and
+        # SIGTERM the CLI's usual unwinding.  SIGINT stops the node even where it was
+        # ignored at start (a process started in the background by a script), as rclpy's
+        # own handler would.
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        rclpy.init(args=["hrli_robot", *ros_args],
+                   signal_handler_options=signals.SignalHandlerOptions.NO)
     except Exception as exc:  # rclpy's RCLError: bad --ros-args, no middleware
         raise HrliError(f"ROS 2 did not start: {exc}") from None
     node = None
@@ -347,9 +358,12 @@ def run_node(
         log.info(f"hrli_robot: {templates.path or 'templates'}; alpha {ctrl.alpha}, "
                  f"seed {ctrl.seed}; listening on {node.resolve_topic_name(HUMAN_ACTION)}")
         try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, executors.ExternalShutdownException):
-            pass
+            # spin_once with a timeout returns to Python at least every 0.25 s, so that the
+            # signal handlers run; a message is still handled as soon as it arrives.
+            while rclpy.ok():
+                rclpy.spin_once(node, timeout_sec=0.25)
+        except KeyboardInterrupt:
+            pass  # Ctrl-C / SIGINT is how a node is stopped (ros2 launch sends it): exit 0
     finally:
         if node is not None:
             node.destroy_node()

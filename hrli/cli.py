@@ -764,8 +764,9 @@ def _raise_terminated(signum: int, _frame: object) -> None:
 #: still recurses too far is reported as input nested too deeply (exit 2).
 COMMAND_STACK_BYTES = 256 << 20
 COMMAND_RECURSION_LIMIT = 30_000
-#: Commands that must run on the main thread (uvicorn installs signal handlers).
-_MAIN_THREAD_COMMANDS = ("play",)
+#: Commands that must run on the main thread (uvicorn installs signal handlers; the ROS
+#: node takes SIGINT itself, to stop cleanly).
+_MAIN_THREAD_COMMANDS = ("play", "ros")
 
 
 def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:

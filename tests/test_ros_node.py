@@ -55,15 +55,24 @@ def _ros_env(tmp_path: Path, offset: int) -> dict[str, str]:
     return env
 
 
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class Node:
-    """``hrli ros`` in a child process, stopped with SIGINT (then killed if it hangs)."""
+    """``hrli ros`` in a child process, stopped with SIGINT (then killed if it hangs).
+
+    The child starts with SIGINT ignored, as a process that a shell script starts in
+    the background does: the node must still stop on SIGINT.
+    """
 
     def __init__(self, args: list[str], env: dict[str, str], tmp_path: Path) -> None:
-        self.stderr_path = tmp_path / "node.stderr"
+        self.stderr_path = tmp_path / f"node-{len(list(tmp_path.glob('node-*')))}.stderr"
         self._err = open(self.stderr_path, "w+b")  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "hrli", "ros", *args],
             env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._err,
+            preexec_fn=_ignore_sigint,
         )
 
     def stderr(self) -> str:
@@ -80,16 +89,17 @@ class Node:
                 pytest.fail(f"hrli ros did not come up in {START_TIMEOUT} s:\n{self.stderr()}")
             time.sleep(0.05)
 
-    def stop(self) -> int:
+    def stop(self, sig: int = signal.SIGINT) -> int:
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
+            self.proc.send_signal(sig)
             try:
                 self.proc.wait(timeout=15)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(timeout=15)
-                pytest.fail(f"hrli ros did not stop on SIGINT:\n{self.stderr()}")
-        self._err.close()
+                pytest.fail(f"hrli ros did not stop on signal {sig}:\n{self.stderr()}")
+        if not self._err.closed:
+            self._err.close()
         return self.proc.returncode
 
 
@@ -233,7 +243,9 @@ def test_the_ten_line_client_of_the_docs(grid_file: Path, node_factory: Any,
     t = hrli.load(grid_file)
     robot_actions = {t.action[e] for e in range(t.n_edges) if t.owner[t.source[e]] == 0}
     assert all(x.removeprefix("execute ") in robot_actions for x in lines)
-    assert node.stop() == 0
+    # SIGTERM unwinds too, with the exit code of every hrli command (128 + 15)
+    assert node.stop(signal.SIGTERM) == 143
+    assert "hrli: terminated by SIGTERM" in node.stderr()
 
 
 def test_bad_ros_arguments_are_a_user_error(grid_file: Path, tmp_path: Path) -> None:
