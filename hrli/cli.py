@@ -17,6 +17,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
+from typing import Any
 from pathlib import Path
 
 from hrli import __version__
@@ -79,6 +80,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         default="robot",
         help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
     )
+    p.add_argument(
+        "--format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name, JSON "
+        "otherwise; without -o, binary beyond 2,000,000 edges)",
+    )
     p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
     p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
     p.add_argument(
@@ -122,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("game", metavar="GAME")
     p.add_argument("-o", "--output", metavar="JSON", help="templates file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    p.add_argument(
+        "--output-format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name)",
+    )
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -270,7 +284,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         if not args.stats:
             raise HrliError("no task file given: add task.ltl, or use --check / --stats")
         return _classical_stats(pddl, args)
-    from hrli.compiler.export import dumps, game_to_hoa, write_atomic
+    from hrli.compiler.export import game_to_hoa, write_atomic
     from hrli.driver import compile_files
 
     result = compile_files(
@@ -283,9 +297,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
         on_warning=_warn,
     )
     start = time.perf_counter()
-    text = dumps(result.document(timings=not args.no_timings))
-    out = args.output or (Path(task_path).stem + ".templates.json")
-    write_atomic(out, text)
+    binary = _binary_output(args.format, args.output, result.game.m)
+    out = args.output or (Path(task_path).stem + (".templates.bin" if binary else ".templates.json"))
+    result.write(out, binary=binary, timings=not args.no_timings)
     if args.hoa:
         write_atomic(args.hoa, game_to_hoa(result.game))
     if args.pg:
@@ -375,16 +389,35 @@ def cmd_solve(args: argparse.Namespace) -> int:
     parsed = time.perf_counter()
     pair = synthesize(game)
     solved = time.perf_counter()
-    doc = templates_document(
-        game,
-        pair,
-        source={"kind": fmt, "game": args.game},
-        stats={"vertices": game.n, "edges": game.m},
-        timings=None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed},
-    )
-    text = dumps(doc)
-    write_atomic(args.output or "-", text)
+    fields: dict[str, Any] = {
+        "source": {"kind": fmt, "game": args.game},
+        "stats": {"vertices": game.n, "edges": game.m},
+        "timings": None if args.no_timings else {"parse": parsed - start,
+                                                 "solve": solved - parsed},
+    }
+    out = args.output or "-"
+    if _binary_output(args.output_format, out, 0):
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(out, game, pair, **fields)
+    else:
+        write_atomic(out, dumps(templates_document(game, pair, **fields)))
     return EXIT_OK if pair.cooperative[game.initial] else EXIT_NEGATIVE
+
+
+#: Beyond this many edges a compile without ``-o`` writes the binary encoding.
+BINARY_DEFAULT_EDGES = 2_000_000
+
+
+def _binary_output(choice: str, output: str | None, edges: int) -> bool:
+    """Whether to write the binary templates encoding (docs/format.md, "Binary encoding")."""
+    if choice != "auto":
+        return choice == "binary"
+    if output is None:
+        return edges > BINARY_DEFAULT_EDGES
+    from hrli.compiler.export import binary_path
+
+    return binary_path(output)
 
 
 def _looks_like_hoa(path: str) -> bool:

@@ -85,6 +85,27 @@ class CompileResult:
             timings=self.timings if timings else None,
         )
 
+    def write(self, path: str, *, binary: bool, timings: bool = True) -> None:
+        """Write the templates file: JSON (docs/format.md) or its binary encoding."""
+        if not binary:
+            from hrli.compiler.export import dumps, write_atomic
+
+            write_atomic(path, dumps(self.document(timings)))
+            return
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(
+            path,
+            self.game,
+            self.templates,
+            source=self.source,
+            objective=self.objective,
+            domain=binary_domain(self.graph, self.product),
+            automaton=self.automaton,
+            stats=self.stats,
+            timings=self.timings if timings else None,
+        )
+
     def to_json(self, timings: bool = True) -> str:
         from hrli.compiler.export import dumps
 
@@ -113,6 +134,55 @@ def _domain_view(result: CompileResult) -> Any:
         vertex_automaton_state=product.automaton_state,
         edge_action=edge_action,
     )
+
+
+def binary_domain(graph: Any, product: Any) -> Any:
+    """The domain side of the binary encoding, as arrays (see ``BinaryDomain``)."""
+    from hrli.compiler.export import BinaryDomain
+
+    n = graph.n_states
+    names = list(graph.fluents) + list(graph.derived)
+    order = np.argsort(np.array(names, dtype=object), kind="stable")
+    n_fluents = len(graph.fluents)
+    bits = np.ascontiguousarray(graph.bits, dtype="<u8").view(np.uint8).reshape(n, -1)
+    width = (len(names) + 7) // 8
+    if not graph.derived and bool(np.all(order == np.arange(len(names)))):
+        # Fluents already in name order: the bitset rows are the packed matrix.
+        packed = bits[:, :width]
+    else:
+        packed = np.zeros((n, width), dtype=np.uint8)
+        step = 1 << 18
+        for lo in range(0, n, step):
+            rows = np.unpackbits(bits[lo : lo + step], axis=1, bitorder="little")
+            matrix = rows[:, :n_fluents].astype(bool)
+            if graph.derived:
+                matrix = np.concatenate(
+                    [matrix, graph.derived_values(graph.bits[lo : lo + step])], axis=1
+                )
+            packed[lo : lo + step] = np.packbits(matrix[:, order], axis=1, bitorder="little")
+    labels = np.packbits(np.asarray(graph.labels, dtype=bool), axis=1, bitorder="little")
+    label = np.zeros(n, dtype=np.uint64)
+    for byte in range(labels.shape[1]):
+        label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
+    edge_action = np.asarray(graph.edge_action)
+    if len(product.domain_edge) != len(edge_action) or not _is_identity(product.domain_edge):
+        edge_action = edge_action[product.domain_edge]
+    return BinaryDomain(
+        propositions=tuple(graph.propositions),
+        atoms=tuple(np.array(names, dtype=object)[order].tolist()),
+        state_atoms=packed,
+        state_owner=np.asarray(graph.owner),
+        state_label=label,
+        vertex_state=product.state,
+        vertex_automaton_state=product.automaton_state,
+        actions=tuple(graph.actions),
+        edge_action=edge_action,
+    )
+
+
+def _is_identity(index: Any) -> bool:
+    arr = np.asarray(index)
+    return bool(arr.size == 0 or (arr[0] == 0 and np.all(np.diff(arr) == 1)))
 
 
 def state_atoms(graph: Any) -> list[list[str]]:

@@ -301,3 +301,113 @@ def read_regular(
         raise HrliError(f"cannot read {what} {p}: {exc.strerror}") from None
     finally:
         os.close(fd)
+
+
+# ---------------------------------------------------------------- array files
+#: The first 8 bytes of an array file (docs/format.md, "Binary encoding").
+ARRAY_MAGIC = b"HRLIARR\n"
+_ALIGN = 64
+
+
+def write_array_file(
+    path: str | os.PathLike[str],
+    header: dict[str, Any],
+    arrays: list[tuple[str, Any, str]],
+) -> None:
+    """Write a JSON header and typed arrays as one memory-mappable file, atomically.
+
+    ``arrays`` lists ``(name, values, dtype)``; each is written in ``dtype``
+    (a little-endian numpy type string such as ``"<u4"``), converted in
+    chunks so no full-size copy is made, at an offset that is a multiple of
+    64 bytes.  The header gets an ``arrays`` table ``{name: {"dtype",
+    "shape", "offset"}}``.  Layout: the magic, the header's length as a
+    little-endian ``uint64``, the UTF-8 JSON header padded with spaces, the
+    arrays.
+    """
+    import json
+
+    import numpy as np
+
+    table: dict[str, dict[str, Any]] = {}
+    specs = []
+    for name, values, dtype in arrays:
+        arr = np.asarray(values)
+        dt = np.dtype(dtype)
+        specs.append((name, arr, dt))
+        table[name] = {"dtype": dt.str, "shape": list(arr.shape), "offset": 0}
+    # Offsets depend on the header's length, which depends on the offsets'
+    # digits: fix the header length first with generous placeholders.
+    for entry in table.values():
+        entry["offset"] = 10**15
+    doc = dict(header, arrays=table)
+    size = len(json.dumps(doc, sort_keys=True, ensure_ascii=False).encode("utf-8"))
+    start = -(-(16 + size) // _ALIGN) * _ALIGN
+    position = start
+    for name, arr, dt in specs:
+        table[name]["offset"] = position
+        position = -(-(position + arr.size * dt.itemsize) // _ALIGN) * _ALIGN
+    text = json.dumps(doc, sort_keys=True, ensure_ascii=False).encode("utf-8")
+    text += b" " * (start - 16 - len(text))
+    with OutputFile(path, binary=True) as out:
+        out.write(ARRAY_MAGIC + len(text).to_bytes(8, "little") + text)
+        written = start
+        for name, arr, dt in specs:
+            pad = table[name]["offset"] - written
+            out.write(b"\0" * pad)
+            flat = arr.reshape(-1)
+            step = max(1, (1 << 24) // max(1, dt.itemsize))
+            for lo in range(0, flat.size, step):
+                out.write(np.ascontiguousarray(flat[lo : lo + step], dtype=dt).tobytes())
+            written = table[name]["offset"] + flat.size * dt.itemsize
+
+
+def is_array_file(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` starts with :data:`ARRAY_MAGIC` (a regular file that can be read)."""
+    try:
+        with open(os.fspath(path), "rb") as handle:
+            return handle.read(len(ARRAY_MAGIC)) == ARRAY_MAGIC
+    except OSError:
+        return False
+
+
+def read_array_file(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(header, arrays)`` of a file written by :func:`write_array_file`.
+
+    The arrays are read-only views of one memory map: nothing is read from
+    disk until it is used.  A damaged file (bad magic, a header that is not
+    JSON, an array beyond the end) raises :class:`HrliError`.
+    """
+    import json
+
+    import numpy as np
+
+    p = os.fspath(path)
+    try:
+        if not stat.S_ISREG(os.stat(p).st_mode):
+            raise HrliError(f"cannot read {p}: not a regular file")
+        raw = np.memmap(p, dtype=np.uint8, mode="r")
+    except (OSError, ValueError) as exc:
+        raise HrliError(f"cannot read {p}: {getattr(exc, 'strerror', None) or exc}") from None
+    if raw.size < 16 or bytes(raw[:8]) != ARRAY_MAGIC:
+        raise HrliError(f"{p}: not an hrli array file (bad magic bytes)")
+    length = int.from_bytes(bytes(raw[8:16]), "little")
+    if 16 + length > raw.size:
+        raise HrliError(f"{p}: truncated header ({length:,} bytes announced)")
+    try:
+        header = json.loads(bytes(raw[16 : 16 + length]).decode("utf-8"))
+        table = header["arrays"]
+        arrays: dict[str, Any] = {}
+        for name, entry in table.items():
+            dt = np.dtype(entry["dtype"])
+            shape = tuple(int(x) for x in entry["shape"])
+            count = int(np.prod(shape, dtype=np.int64)) if shape else 1
+            lo = int(entry["offset"])
+            hi = lo + count * dt.itemsize
+            if lo < 16 + length or hi > raw.size or lo % dt.alignment:
+                raise HrliError(f"{p}: array {name!r} lies outside the file (truncated?)")
+            arrays[name] = raw[lo:hi].view(dt).reshape(shape)
+    except HrliError:
+        raise
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise HrliError(f"{p}: damaged array-file header: {exc}") from None
+    return header, arrays

@@ -24,14 +24,15 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError
+from hrli.errors import HrliError, TemplateFileError
+from hrli.fileio import is_array_file, read_array_file
 
 FORMAT = "hrli-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -54,9 +55,9 @@ class LiveGroup:
 
     index: int
     condition: int
-    edges: tuple[int, ...]
-    sources: tuple[int, ...]
-    edge_set: frozenset[int] = frozenset()
+    edges: Sequence[int]
+    sources: Sequence[int]
+    edge_set: Collection[int] = frozenset()
     #: source vertex -> the group's edges leaving it (so queries at a vertex are O(out-degree))
     at_source: Mapping[int, tuple[int, ...]] = field(default_factory=dict)
 
@@ -92,14 +93,15 @@ class Templates:
     priority: IntArray
     vertex_state: IntArray  # -1 where the file says null
     vertex_automaton_state: IntArray  # -1 where null
-    vertex_name: tuple[str | None, ...]
+    vertex_name: Sequence[str | None]
     initial: int
     # edges (ids = positions)
     source: IntArray
     target: IntArray
-    action: tuple[str | None, ...]
+    action: Sequence[str | None]
     offsets: IntArray
-    out: IntArray
+    #: edge ids in source order (None: edge ids are already grouped by source)
+    out: IntArray | None
     # regions and conditions
     cooperative: BoolArray
     zero_sum: BoolArray
@@ -107,9 +109,9 @@ class Templates:
     robot: PlayerTemplate
     human: PlayerTemplate
     # domain states (None for a bare game)
-    state_atoms: tuple[tuple[str, ...], ...] | None
-    state_owner: tuple[int, ...] | None
-    state_label: tuple[int, ...] | None
+    state_atoms: Sequence[tuple[str, ...]] | None
+    state_owner: Sequence[int] | None
+    state_label: Sequence[int] | None
     # automaton (None for a bare game)
     automaton_propositions: tuple[str, ...] | None
     automaton_initial: int | None
@@ -141,6 +143,8 @@ class Templates:
 
     def out_edges(self, v: int) -> IntArray:
         """Edge ids leaving vertex position ``v``, in edge-id order."""
+        if self.out is None:
+            return np.arange(int(self.offsets[v]), int(self.offsets[v + 1]), dtype=np.int64)
         return self.out[self.offsets[v] : self.offsets[v + 1]]
 
     def vertex_of(self, state: int, automaton_state: int) -> int | None:
@@ -161,14 +165,14 @@ class Templates:
         """The propositions true in a domain state, in ``propositions`` order."""
         if self.state_label is None:
             return ()
-        mask = self.state_label[state]
+        mask = int(self.state_label[state])
         return tuple(p for i, p in enumerate(self.propositions) if mask >> i & 1)
 
     def valuation(self, state: int) -> int:
         """The state's label restricted to ``automaton.propositions`` (format page)."""
         if self.state_label is None:
             raise TemplateFileError("the file has no domain states (a bare game)")
-        mask = self.state_label[state]
+        mask = int(self.state_label[state])
         val = 0
         for i, bit in enumerate(self.label_bits):
             if mask >> bit & 1:
@@ -231,6 +235,12 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         )
     else:
         path = os.fspath(source)
+        if is_array_file(path):
+            try:
+                header, arrays = read_array_file(path)
+            except HrliError as exc:
+                raise TemplateFileError(str(exc)) from None
+            return _build_binary(header, arrays, path)
         try:
             with open(path, encoding="utf-8") as handle:
                 doc = json.load(handle)
@@ -409,7 +419,69 @@ def _build(doc: Any, path: str | None) -> Templates:
                 raise ck.fail(f"vertex {ids[i]} and its state {g} disagree on the owner")
 
     # ---- automaton
-    aut = doc.get("automaton")
+    aut_props, aut_init, n_q, transitions, label_bits, max_pri = _automaton(
+        ck, doc.get("automaton"), propositions
+    )
+    for i, q in enumerate(vaut):
+        if q is not None and not 0 <= q < n_q:
+            raise ck.fail(f"`vertices.automaton_state[{i}]` = {q} is not an automaton state")
+
+    vertex_of: dict[tuple[int, int], int] = {}
+    for i, (g, q) in enumerate(zip(vstate, vaut, strict=True)):
+        if g is not None and q is not None:
+            if (g, q) in vertex_of:
+                raise ck.fail(f"two vertices for the product pair (state {g}, automaton {q})")
+            vertex_of[(g, q)] = i
+
+    status = doc.get("status", {})
+    stats = doc.get("stats", {})
+    return Templates(
+        path=path,
+        objective=objective,
+        propositions=tuple(propositions),
+        vertex_id=np.asarray(ids, dtype=np.int64),
+        owner=owner_arr,
+        priority=np.asarray(priority, dtype=np.int64),
+        vertex_state=np.asarray([-1 if g is None else g for g in vstate], dtype=np.int64),
+        vertex_automaton_state=np.asarray([-1 if q is None else q for q in vaut], dtype=np.int64),
+        vertex_name=tuple(names),
+        initial=initial,
+        source=source,
+        target=target,
+        action=tuple(actions),
+        offsets=offsets,
+        out=order.astype(np.int64),
+        cooperative=coop,
+        zero_sum=zero,
+        condition_sets=tuple(csets),
+        robot=robot_t,
+        human=human_t,
+        state_atoms=state_atoms,
+        state_owner=state_owner,
+        state_label=state_label,
+        automaton_propositions=aut_props,
+        automaton_initial=aut_init,
+        automaton_states=n_q,
+        transitions=transitions,
+        label_bits=label_bits,
+        max_automaton_priority=max_pri,
+        status=status if isinstance(status, Mapping) else {},
+        raw_stats=stats if isinstance(stats, Mapping) else {},
+        _vertex_of=vertex_of,
+    )
+
+
+def _automaton(
+    ck: _Checker, aut: Any, propositions: Sequence[str]
+) -> tuple[
+    tuple[str, ...] | None,
+    int | None,
+    int,
+    dict[tuple[int, int], tuple[int, int]],
+    tuple[int, ...],
+    int | None,
+]:
+    """Validate the ``automaton`` object; its transition table and label projection."""
     aut_props: tuple[str, ...] | None = None
     aut_init: int | None = None
     n_q = 0
@@ -461,53 +533,8 @@ def _build(doc: Any, path: str | None) -> Templates:
             max_pri = p if max_pri is None else max(max_pri, p)
         if n_q * (1 << len(ap)) <= 1 << 20 and len(transitions) != n_q * (1 << len(ap)):
             raise ck.fail("automaton is not complete (some state lacks a valuation)")
-        for i, q in enumerate(vaut):
-            if q is not None and not 0 <= q < n_q:
-                raise ck.fail(f"`vertices.automaton_state[{i}]` = {q} is not an automaton state")
 
-    vertex_of: dict[tuple[int, int], int] = {}
-    for i, (g, q) in enumerate(zip(vstate, vaut, strict=True)):
-        if g is not None and q is not None:
-            if (g, q) in vertex_of:
-                raise ck.fail(f"two vertices for the product pair (state {g}, automaton {q})")
-            vertex_of[(g, q)] = i
-
-    status = doc.get("status", {})
-    stats = doc.get("stats", {})
-    return Templates(
-        path=path,
-        objective=objective,
-        propositions=tuple(propositions),
-        vertex_id=np.asarray(ids, dtype=np.int64),
-        owner=owner_arr,
-        priority=np.asarray(priority, dtype=np.int64),
-        vertex_state=np.asarray([-1 if g is None else g for g in vstate], dtype=np.int64),
-        vertex_automaton_state=np.asarray([-1 if q is None else q for q in vaut], dtype=np.int64),
-        vertex_name=tuple(names),
-        initial=initial,
-        source=source,
-        target=target,
-        action=tuple(actions),
-        offsets=offsets,
-        out=order.astype(np.int64),
-        cooperative=coop,
-        zero_sum=zero,
-        condition_sets=tuple(csets),
-        robot=robot_t,
-        human=human_t,
-        state_atoms=state_atoms,
-        state_owner=state_owner,
-        state_label=state_label,
-        automaton_propositions=aut_props,
-        automaton_initial=aut_init,
-        automaton_states=n_q,
-        transitions=transitions,
-        label_bits=label_bits,
-        max_automaton_priority=max_pri,
-        status=status if isinstance(status, Mapping) else {},
-        raw_stats=stats if isinstance(stats, Mapping) else {},
-        _vertex_of=vertex_of,
-    )
+    return aut_props, aut_init, n_q, transitions, label_bits, max_pri
 
 
 def _positions(
@@ -590,3 +617,403 @@ def edges_of_action_names(t: Templates, v: int, names: Sequence[str]) -> list[in
     want = {action_words(n) for n in names}
     return [int(e) for e in t.out_edges(v) if t.action[e] is not None
             and action_words(t.action[e] or "") in want]
+
+
+# ------------------------------------------------------ the binary encoding
+# docs/format.md, "Binary encoding": the same fields as typed arrays in one
+# memory-mapped file.  Nothing per vertex or per edge becomes a Python object
+# here: the sequences and mappings below decode one entry when asked, so a
+# runtime starts on a game of millions of vertices without reading it all.
+
+
+class _Strings(Sequence[str | None]):
+    """``table[codes[i]]`` for every ``i`` (a string column stored as codes)."""
+
+    def __init__(self, table: Sequence[str | None], codes: IntArray | None, length: int) -> None:
+        self.table = table
+        self.codes = codes
+        self.length = length
+
+    def __len__(self) -> int:
+        return self.length
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self.length))]
+        if not -self.length <= i < self.length:
+            raise IndexError(i)
+        if self.codes is None:
+            return self.table[i] if self.table else None
+        return self.table[int(self.codes[i])]
+
+    def __iter__(self) -> Iterator[str | None]:
+        if self.codes is None:
+            yield from (self.table if self.table else [None] * self.length)
+            return
+        for lo in range(0, self.length, 1 << 16):
+            for c in self.codes[lo : lo + (1 << 16)].tolist():
+                yield self.table[c]
+
+
+class _Ints(Sequence[int]):
+    """An integer column read from the memory map one entry at a time."""
+
+    def __init__(self, values: IntArray) -> None:
+        self.values = values
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return self.values[i].tolist()
+        return int(self.values[i])
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.values.tolist())
+
+
+class _AtomRows(Sequence[tuple[str, ...]]):
+    """The sorted true atoms of each state, decoded from the packed bit matrix."""
+
+    def __init__(self, atoms: tuple[str, ...], packed: npt.NDArray[np.uint8]) -> None:
+        self.atoms = atoms
+        self.packed = packed
+
+    def __len__(self) -> int:
+        return len(self.packed)
+
+    def __getitem__(self, s: Any) -> Any:
+        if isinstance(s, slice):
+            return [self[j] for j in range(*s.indices(len(self)))]
+        bits = np.unpackbits(self.packed[s], bitorder="little")[: len(self.atoms)]
+        return tuple(self.atoms[j] for j in np.flatnonzero(bits).tolist())
+
+
+class _SortedEdges(Collection[int]):
+    """A live group's sorted edge ids, queried by binary search."""
+
+    def __init__(self, edges: IntArray) -> None:
+        self.edges = edges
+
+    def __len__(self) -> int:
+        return len(self.edges)
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.edges.tolist())
+
+    def __contains__(self, e: object) -> bool:
+        if not isinstance(e, (int, np.integer)):
+            return False
+        i = int(np.searchsorted(self.edges, e))
+        return i < len(self.edges) and int(self.edges[i]) == int(e)
+
+    def between(self, lo: int, hi: int) -> tuple[int, ...]:
+        """The edges with ids in ``lo … hi-1``."""
+        a, b = np.searchsorted(self.edges, [lo, hi])
+        return tuple(self.edges[a:b].tolist())
+
+
+class _AtSource(Mapping[int, tuple[int, ...]]):
+    """Vertex -> the group's edges leaving it (edge ids are grouped by source)."""
+
+    def __init__(self, edges: _SortedEdges, offsets: IntArray) -> None:
+        self.edges = edges
+        self.offsets = offsets
+        self._keys: list[int] | None = None
+
+    def get(self, v: Any, default: Any = None) -> Any:
+        if not isinstance(v, (int, np.integer)) or not 0 <= v < len(self.offsets) - 1:
+            return default
+        found = self.edges.between(int(self.offsets[v]), int(self.offsets[v + 1]))
+        return found if found else default
+
+    def __getitem__(self, v: int) -> tuple[int, ...]:
+        found = self.get(v)
+        if found is None:
+            raise KeyError(v)
+        return found  # type: ignore[no-any-return]
+
+    def keys_list(self) -> list[int]:
+        if self._keys is None:
+            src = np.searchsorted(self.offsets, self.edges.edges, side="right") - 1
+            self._keys = np.unique(src).tolist()
+        return self._keys
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.keys_list())
+
+    def __len__(self) -> int:
+        return len(self.keys_list())
+
+
+class _GroupsAt(Mapping[int, tuple[int, ...]]):
+    """Vertex (or edge) -> indices of the live groups it belongs to, asked group by group.
+
+    A template has few live groups, so a query looks into each one by binary
+    search instead of a table with an entry per vertex.
+    """
+
+    def __init__(self, groups: Sequence[LiveGroup], by_edge: bool) -> None:
+        self.groups = groups
+        self.by_edge = by_edge
+        self._keys: list[int] | None = None
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        if self.by_edge:
+            hits = tuple(g.index for g in self.groups if key in g.edge_set)
+        else:
+            hits = tuple(g.index for g in self.groups if g.at_source.get(key) is not None)
+        return hits if hits else default
+
+    def __getitem__(self, key: int) -> tuple[int, ...]:
+        found = self.get(key)
+        if found is None:
+            raise KeyError(key)
+        return found  # type: ignore[no-any-return]
+
+    def keys_list(self) -> list[int]:
+        if self._keys is None:
+            parts = [np.asarray(list(g.edge_set if self.by_edge else g.at_source), dtype=np.int64)
+                     for g in self.groups]
+            self._keys = (np.unique(np.concatenate(parts)).tolist() if parts else [])
+        return self._keys
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.keys_list())
+
+    def __len__(self) -> int:
+        return len(self.keys_list())
+
+
+class _PairIndex(Mapping[tuple[int, int], int]):
+    """(state, automaton state) -> vertex position, by binary search over sorted keys."""
+
+    def __init__(self, state: IntArray, aut: IntArray, n_q: int) -> None:
+        self.state, self.aut, self.n_q = state, aut, max(n_q, 1)
+        self._sorted: tuple[IntArray, IntArray] | None = None
+
+    def _index(self) -> tuple[IntArray, IntArray]:
+        if self._sorted is None:
+            keys = self.state.astype(np.int64) * self.n_q + self.aut
+            if len(keys) and bool(np.all(keys[1:] > keys[:-1])):
+                order = None
+                ordered = keys
+            else:
+                order = np.argsort(keys, kind="stable")
+                ordered = keys[order]
+            self._sorted = (ordered, order if order is not None else np.zeros(0, np.int64))
+        return self._sorted
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        g, q = key
+        ordered, order = self._index()
+        k = int(g) * self.n_q + int(q)
+        i = int(np.searchsorted(ordered, k))
+        if i >= len(ordered) or int(ordered[i]) != k:
+            return default
+        return int(order[i]) if len(order) else i
+
+    def __getitem__(self, key: tuple[int, int]) -> int:
+        found = self.get(key)
+        if found is None:
+            raise KeyError(key)
+        return found  # type: ignore[no-any-return]
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        return iter(zip(self.state.tolist(), self.aut.tolist(), strict=True))
+
+    def __len__(self) -> int:
+        return len(self.state)
+
+
+def _unpack(bits: Any, count: int) -> BoolArray:
+    return np.unpackbits(np.asarray(bits), count=count, bitorder="little").view(np.bool_)
+
+
+def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Templates:
+    """Validate and index the binary encoding (docs/format.md, "Binary encoding")."""
+    ck = _Checker(path)
+    if header.get("format") != FORMAT:
+        raise ck.fail(f"`format` must be {FORMAT!r}, not {header.get('format')!r}")
+    if header.get("version") not in SUPPORTED_VERSIONS:
+        raise ck.fail(f"unsupported `version` {header.get('version')!r}")
+    if header.get("encoding") != "arrays-1":
+        raise ck.fail(f"unsupported binary `encoding` {header.get('encoding')!r}")
+    objective = header.get("objective", "robot")
+    if objective not in PLAYERS:
+        raise ck.fail(f"`objective` must be 'robot' or 'human', not {objective!r}")
+    propositions = header.get("propositions") or []
+    if not isinstance(propositions, list) or not all(isinstance(p, str) for p in propositions):
+        raise ck.fail("`propositions` must be a list of strings")
+
+    def arr(name: str, length: int | None = None, *, optional: bool = False) -> Any:
+        a = arrays.get(name)
+        if a is None:
+            if optional:
+                return None
+            raise ck.fail(f"array `{name}` is missing")
+        if a.dtype.kind not in "ui":
+            raise ck.fail(f"array `{name}` must hold integers, not {a.dtype}")
+        if length is not None and len(a) != length:
+            raise ck.fail(f"array `{name}` has {len(a)} entries, expected {length}")
+        return a
+
+    def bounded(name: str, a: Any, limit: int) -> None:
+        if len(a) and (int(a.min()) < 0 or int(a.max()) >= limit):
+            bad = int(np.flatnonzero((a < 0) | (a >= limit))[0])
+            raise ck.fail(f"`{name}[{bad}]` = {int(a[bad])} is out of range (0 … {limit - 1})")
+
+    ids = arr("vertices.id")
+    n = len(ids)
+    owner = arr("vertices.owner", n)
+    if len(owner) and int(owner.max()) > 1:
+        raise ck.fail("`vertices.owner` entries must be 0 (robot) or 1 (human)")
+    priority = arr("vertices.priority", n)
+    offsets = arr("edges.offsets", n + 1)
+    target = arr("edges.target")
+    m = len(target)
+    degree = np.diff(offsets.astype(np.int64)) if n else np.zeros(0, np.int64)
+    if (n and int(offsets[0]) != 0) or int(offsets[-1]) != m or bool(np.any(degree < 0)):
+        raise ck.fail("`edges.offsets` must rise from 0 to the number of edges")
+    if n and bool(np.any(degree == 0)):
+        v = int(np.flatnonzero(degree == 0)[0])
+        raise ck.fail(f"vertex {int(ids[v])} has no out-edge (every game in the file must be total)")
+    bounded("edges.target", target, n)
+    if n and len(np.unique(ids)) != n:
+        raise ck.fail("`vertices.id` has duplicate ids")
+    init = header.get("initial_vertex")
+    hits = np.flatnonzero(ids == init) if isinstance(init, int) else np.zeros(0, np.int64)
+    if len(hits) != 1:
+        raise ck.fail(f"`initial_vertex` refers to vertex id {init!r}, which does not exist")
+    source = np.repeat(np.arange(n, dtype=np.int64 if m >= 1 << 31 else np.int32), degree)
+
+    coop = _unpack(arr("winning_regions.cooperative", (n + 7) // 8), n)
+    zero = _unpack(arr("winning_regions.zero_sum", (n + 7) // 8), n)
+    c_off = arr("condition_sets.offsets").astype(np.int64)
+    c_vert = arr("condition_sets.vertices")
+    bounded("condition_sets.vertices", c_vert, n)
+    if len(c_off) < 1 or int(c_off[0]) != 0 or int(c_off[-1]) != len(c_vert) or bool(
+        np.any(np.diff(c_off) < 0)
+    ):
+        raise ck.fail("`condition_sets.offsets` must rise from 0 to the number of members")
+    csets: list[BoolArray] = []
+    for c in range(len(c_off) - 1):
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[c_vert[c_off[c] : c_off[c + 1]]] = True
+        csets.append(mask)
+
+    def template(player: str) -> PlayerTemplate:
+        key = f"templates.{player}."
+        unsafe = _unpack(arr(key + "unsafe", (m + 7) // 8), m)
+        co_live = _unpack(arr(key + "co_live", (m + 7) // 8), m)
+        cond = arr(key + "live_groups.condition")
+        bounded(key + "live_groups.condition", cond, len(csets))
+        g_off = arr(key + "live_groups.offsets", len(cond) + 1).astype(np.int64)
+        g_edges = arr(key + "live_groups.edges")
+        bounded(key + "live_groups.edges", g_edges, m)
+        if int(g_off[0]) != 0 or int(g_off[-1]) != len(g_edges) or bool(np.any(np.diff(g_off) <= 0)):
+            raise ck.fail(f"`{key}live_groups.offsets` must rise strictly from 0 (no empty group)")
+        groups = []
+        for gi in range(len(cond)):
+            edges = g_edges[g_off[gi] : g_off[gi + 1]]
+            if bool(np.any(np.diff(edges.astype(np.int64)) <= 0)):
+                raise ck.fail(f"`{key}live_groups` group {gi}: edges must be sorted and distinct")
+            run = _SortedEdges(edges)
+            at = _AtSource(run, offsets)
+            groups.append(LiveGroup(gi, int(cond[gi]), edges, _LazyKeys(at), run, at))
+        return PlayerTemplate(
+            player=player,
+            unsafe=unsafe,
+            co_live=co_live,
+            live_groups=tuple(groups),
+            groups_at=_GroupsAt(groups, by_edge=False),
+            groups_of_edge=_GroupsAt(groups, by_edge=True),
+        )
+
+    state_atoms: Sequence[tuple[str, ...]] | None = None
+    state_owner = state_label = None
+    actions: Sequence[str | None] = _Strings((), None, m)
+    vstate = vaut = np.full(n, -1, dtype=np.int64)
+    aut_props, aut_init, n_q, transitions, label_bits, max_pri = _automaton(
+        ck, header.get("automaton"), propositions
+    )
+    if "states.owner" in arrays:
+        state_owner = arr("states.owner")
+        n_states = len(state_owner)
+        state_label = arr("states.label", n_states)
+        if len(state_label) and int(state_label.max()) >> len(propositions):
+            raise ck.fail("`states.label` has bits beyond the `propositions` list")
+        atoms = header.get("atoms")
+        if not isinstance(atoms, list) or not all(isinstance(a, str) for a in atoms):
+            raise ck.fail("`atoms` must be a list of strings")
+        packed = arrays.get("states.atoms")
+        if packed is None or packed.shape != (n_states, (len(atoms) + 7) // 8):
+            raise ck.fail("array `states.atoms` must have one row of atom bits per state")
+        state_atoms = _AtomRows(tuple(atoms), packed)
+        vstate = arr("vertices.state", n)
+        bounded("vertices.state", vstate, n_states)
+        vaut = arr("vertices.automaton_state", n)
+        bounded("vertices.automaton_state", vaut, max(n_q, 1))
+        if n and bool(np.any(state_owner[vstate] != owner)):
+            v = int(np.flatnonzero(state_owner[vstate] != owner)[0])
+            raise ck.fail(f"vertex {int(ids[v])} and its state {int(vstate[v])} disagree on "
+                          "the owner")
+        table = header.get("actions")
+        if not isinstance(table, list) or not all(isinstance(a, str) for a in table):
+            raise ck.fail("`actions` must be a list of strings")
+        codes = arr("edges.action", m)
+        bounded("edges.action", codes, len(table))
+        actions = _Strings(tuple(table), codes, m)
+    names = header.get("vertex_names")
+    if names is not None and (not isinstance(names, list) or len(names) != n):
+        raise ck.fail("`vertex_names` must list one name (or null) per vertex")
+    status = header.get("status", {})
+    stats = header.get("stats", {})
+    return Templates(
+        path=path,
+        objective=objective,
+        propositions=tuple(propositions),
+        vertex_id=ids,
+        owner=owner,
+        priority=priority,
+        vertex_state=vstate,
+        vertex_automaton_state=vaut,
+        vertex_name=_Strings(tuple(names) if names else (), None, n),
+        initial=int(hits[0]),
+        source=source,
+        target=target,
+        action=actions,
+        offsets=offsets,
+        out=None,
+        cooperative=coop,
+        zero_sum=zero,
+        condition_sets=tuple(csets),
+        robot=template("robot"),
+        human=template("human"),
+        state_atoms=state_atoms,
+        state_owner=_Ints(state_owner) if state_owner is not None else None,
+        state_label=_Ints(state_label) if state_label is not None else None,
+        automaton_propositions=aut_props,
+        automaton_initial=aut_init,
+        automaton_states=n_q,
+        transitions=transitions,
+        label_bits=label_bits,
+        max_automaton_priority=max_pri,
+        status=status if isinstance(status, Mapping) else {},
+        raw_stats=stats if isinstance(stats, Mapping) else {},
+        _vertex_of=_PairIndex(vstate, vaut, n_q) if state_owner is not None else {},
+    )
+
+
+class _LazyKeys(Sequence[int]):
+    """The sorted source vertices of a live group, computed on first use."""
+
+    def __init__(self, at: _AtSource) -> None:
+        self.at = at
+
+    def __len__(self) -> int:
+        return len(self.at.keys_list())
+
+    def __getitem__(self, i: Any) -> Any:
+        return self.at.keys_list()[i]

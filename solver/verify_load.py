@@ -11,13 +11,15 @@ turns vertex ids into positions.  A malformed file raises
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import TemplateFileError
+from hrli.errors import HrliError, TemplateFileError
+from hrli.fileio import is_array_file, read_array_file
 
 __all__ = ["LiveGroupSpec", "TemplateSpec", "VerifierInput", "load_templates", "parse_templates"]
 
@@ -87,7 +89,13 @@ class VerifierInput:
 
 
 def load_templates(path: str) -> VerifierInput:
-    """Read and validate a templates file; see :func:`parse_templates`."""
+    """Read and validate a templates file (JSON or binary); see :func:`parse_templates`."""
+    if is_array_file(path):
+        try:
+            header, arrays = read_array_file(path)
+        except HrliError as exc:
+            raise TemplateFileError(str(exc)) from None
+        return parse_binary(header, arrays, path)
     try:
         with open(path, encoding="utf-8") as handle:
             text = handle.read()
@@ -357,3 +365,143 @@ def _optional_column(
     if all(x is None for x in values):
         return None
     return tuple(values)
+
+
+class _Decoded(Sequence[Any]):
+    """Entry ``i`` decoded on demand (``decode(i)``): counterexamples name a few states only."""
+
+    def __init__(self, length: int, decode: Callable[[int], Any]) -> None:
+        self.length = length
+        self.decode = decode
+
+    def __len__(self) -> int:
+        return self.length
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self.decode(j) for j in range(*i.indices(self.length))]
+        if not 0 <= i < self.length:
+            raise IndexError(i)
+        return self.decode(int(i))
+
+
+def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInput:
+    """The binary encoding (docs/format.md, "Binary encoding") as a :class:`VerifierInput`.
+
+    Every reference is checked against the sizes it indexes; vertex
+    references are positions already.
+    """
+    r = _Reader(path)
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        raise r.fail("format", f"expected {FORMAT!r}")
+    if header.get("version") not in VERSIONS or header.get("encoding") != "arrays-1":
+        raise r.fail("version", "unsupported version or binary encoding")
+
+    def column(name: str, length: int | None = None) -> IntArray:
+        a = arrays.get(name)
+        if a is None:
+            raise r.fail(name, "missing array")
+        if a.dtype.kind not in "ui" or (length is not None and len(a) != length):
+            raise r.fail(name, f"expected {length} integers, found {len(a)} of {a.dtype}")
+        return np.asarray(a).astype(np.int64)
+
+    def in_range(name: str, a: IntArray, limit: int) -> IntArray:
+        bad = np.flatnonzero((a < 0) | (a >= limit))
+        if len(bad):
+            i = int(bad[0])
+            raise r.fail(f"{name}[{i}]", f"{int(a[i])} out of range (0 … {limit - 1})")
+        return a
+
+    def mask(name: str, count: int) -> IntArray:
+        bits = column(name, (count + 7) // 8).astype(np.uint8)
+        return np.flatnonzero(np.unpackbits(bits, count=count, bitorder="little"))
+
+    ids = column("vertices.id")
+    n = len(ids)
+    owner = column("vertices.owner", n)
+    if len(owner) and int(owner.max()) > 1:
+        raise r.fail("vertices.owner", "owner must be 0 (robot) or 1 (human)")
+    priority = column("vertices.priority", n)
+    offsets = column("edges.offsets", n + 1)
+    degree = np.diff(offsets)
+    target = column("edges.target")
+    m = len(target)
+    if int(offsets[0]) != 0 or int(offsets[-1]) != m or bool(np.any(degree < 0)):
+        raise r.fail("edges.offsets", "must rise from 0 to the number of edges")
+    in_range("edges.target", target, n)
+    source = np.repeat(np.arange(n, dtype=np.int64), degree)
+    if len(np.unique(ids)) != n:
+        raise r.fail("vertices.id", "duplicate vertex ids")
+    initial_id = header.get("initial_vertex")
+    hits = np.flatnonzero(ids == initial_id) if type(initial_id) is int else []
+    if len(hits) != 1:
+        raise r.fail("initial_vertex", f"unknown vertex id {initial_id!r}")
+    c_off = column("condition_sets.offsets")
+    c_vert = in_range("condition_sets.vertices", column("condition_sets.vertices"), n)
+    if int(c_off[0]) != 0 or int(c_off[-1]) != len(c_vert) or bool(np.any(np.diff(c_off) < 0)):
+        raise r.fail("condition_sets.offsets", "must rise from 0 to the number of members")
+    conditions = tuple(np.unique(c_vert[c_off[k] : c_off[k + 1]]) for k in range(len(c_off) - 1))
+    pair = {}
+    for who in ("robot", "human"):
+        key = f"templates.{who}"
+        cond = in_range(f"{key}.live_groups.condition",
+                        column(f"{key}.live_groups.condition"), len(conditions))
+        g_off = column(f"{key}.live_groups.offsets", len(cond) + 1)
+        g_edges = in_range(f"{key}.live_groups.edges", column(f"{key}.live_groups.edges"), m)
+        if int(g_off[0]) != 0 or int(g_off[-1]) != len(g_edges) or bool(np.any(np.diff(g_off) < 0)):
+            raise r.fail(f"{key}.live_groups.offsets", "must rise from 0 to the number of edges")
+        groups = tuple(
+            LiveGroupSpec(int(cond[i]), tuple(np.unique(g_edges[g_off[i] : g_off[i + 1]]).tolist()))
+            for i in range(len(cond))
+        )
+        pair[who] = TemplateSpec(tuple(mask(f"{key}.unsafe", m).tolist()),
+                                 tuple(mask(f"{key}.co_live", m).tolist()), groups)
+    objective = header.get("objective", "robot")
+    if objective not in ("robot", "human"):
+        raise r.fail("objective", f"expected 'robot' or 'human', found {objective!r}")
+    action = state = automaton_state = state_atoms = names = None
+    if "states.owner" in arrays:
+        table = header.get("actions")
+        atoms = header.get("atoms")
+        if not isinstance(table, list) or not isinstance(atoms, list):
+            raise r.fail("actions", "the `actions` and `atoms` tables must be lists")
+        codes = in_range("edges.action", column("edges.action", m), len(table))
+        action = _Decoded(m, lambda e: table[int(codes[e])])
+        n_states = len(arrays["states.owner"])
+        state_col = in_range("vertices.state", column("vertices.state", n), n_states)
+        aut_col = column("vertices.automaton_state", n)
+        state = _Decoded(n, lambda v: int(state_col[v]))
+        automaton_state = _Decoded(n, lambda v: int(aut_col[v]))
+        packed = arrays.get("states.atoms")
+        if packed is None or packed.shape != (n_states, (len(atoms) + 7) // 8):
+            raise r.fail("states.atoms", "expected one row of atom bits per state")
+
+        def atoms_of(s: int) -> tuple[str, ...]:
+            bits = np.unpackbits(packed[s], bitorder="little")[: len(atoms)]
+            return tuple(atoms[j] for j in np.flatnonzero(bits).tolist())
+
+        state_atoms = _Decoded(n_states, atoms_of)
+    if header.get("vertex_names") is not None:
+        names = tuple(header["vertex_names"])
+    status = header.get("status")
+    return VerifierInput(
+        path=path,
+        ids=ids,
+        owner=owner.astype(np.int8),
+        priority=priority,
+        source=source,
+        target=target,
+        initial=int(hits[0]),
+        cooperative=mask("winning_regions.cooperative", n),
+        robot=pair["robot"],
+        human=pair["human"],
+        conditions=conditions,
+        zero_sum=mask("winning_regions.zero_sum", n),
+        objective=objective,
+        action=action,  # type: ignore[arg-type]
+        names=names,
+        state=state,  # type: ignore[arg-type]
+        automaton_state=automaton_state,  # type: ignore[arg-type]
+        state_atoms=state_atoms,  # type: ignore[arg-type]
+        status=status if isinstance(status, dict) else {},
+    )
