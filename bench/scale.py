@@ -283,23 +283,32 @@ def row(label: str, new: dict[str, Any], old: dict[str, Any] | None) -> None:
     print(text)
 
 
-def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str) -> None:
+def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int) -> None:
     files = write_gridworld(n, tmp / f"grid{n}")
     results: dict[str, dict[str, Any]] = {}
+    outs: dict[str, str] = {}
     for side in sides:
-        is_base = side.name.startswith("base")
-        ext = "json" if is_base or fmt == "json" else "bin"
-        out = str(tmp / f"grid{n}-{'base' if is_base else 'new'}.templates.{ext}")
-        res = side.compile(files, out)
-        res["verify"] = side.verify(out)
-        res["load"] = side.load(out)
-        os.unlink(out)
-        results["base" if is_base else "new"] = res
-    new, old = results.get("new"), results.get("base")
-    assert new is not None
+        key = "base" if side.name.startswith("base") else "new"
+        ext = "json" if key == "base" or fmt == "json" else "bin"
+        outs[key] = str(tmp / f"grid{n}-{key}.templates.{ext}")
+        results[key] = side.compile(files, outs[key])
+    new, old = results["new"], results.get("base")
     show_compile(f"grid{n} ({n}x{n} gridworld, `hrli compile`)", new, old)
-    row("hrli verify", new["verify"], old["verify"] if old else None)
+    sys.stdout.flush()
+    for side in sides:
+        key = "base" if side.name.startswith("base") else "new"
+        if key == "base" and results[key]["stats"]["edges"] > verify_limit:
+            # The baseline's JSON verifier needs more than 12 GB here.
+            results[key]["verify"] = results[key]["load"] = None
+        else:
+            results[key]["verify"] = side.verify(outs[key])
+            results[key]["load"] = side.load(outs[key])
+        os.unlink(outs[key])
+    skipped = " (baseline skipped beyond --verify-limit edges)" if old and not old["verify"] else ""
+    row("hrli verify" + skipped[:0], new["verify"], old["verify"] if old else None)
     row("runtime load", new["load"], old["load"] if old else None)
+    if skipped:
+        print("  " + skipped.strip())
     if not new["verify"]["ok"]:
         print("  VERIFY FAILED on the new templates")
 
@@ -355,6 +364,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--format", choices=("bin", "json"), default="bin",
                     help="templates encoding of this tree's grid compiles (default bin)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--verify-limit", type=int, default=5_000_000,
+                    help="verify and load the baseline's files only up to this many edges "
+                    "(its JSON verifier needs over 12 GB on the 5x5 grid)")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT / "bench"))
     from compile import MODELS
@@ -368,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{'none' if args.no_baseline else args.baseline}; {os.cpu_count()} cores")
         for case in args.cases.split(","):
             if case.startswith("grid") and case[4:].isdigit():
-                grid_case(int(case[4:]), sides, tmp, args.format)
+                grid_case(int(case[4:]), sides, tmp, args.format, args.verify_limit)
             elif case.startswith("rand") and case.endswith("k"):
                 random_game_case(int(case[4:-1]) * 1000, sides, tmp, not args.no_spot)
             elif case in ("gridworld", "overcooked"):

@@ -126,6 +126,7 @@ def _finish(
         derived=tuple(gt.atoms.name(a) for a in gt.derived),
         ground_actions=len(gt.actions),
         two_player=compiled.two_player,
+        bfs_numbered=True,
         _derived_of=derived_of(compiled) if gt.derived else None,
     )
 

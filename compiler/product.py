@@ -53,12 +53,34 @@ class Product:
     ``state[v]`` and ``automaton_state[v]`` give the domain state and the
     automaton state of vertex ``v``; ``domain_edge[e]`` the domain edge a game
     edge comes from (so ``graph.edge_action[domain_edge[e]]`` is its action).
+    When ``identity`` holds (a one-state automaton: the product is the state
+    graph relabelled) vertex ``v`` is state ``v`` and edge ``e`` domain edge
+    ``e``; the back-maps are then built only if asked for.
     """
 
     game: ParityGame
-    state: IntArray
-    automaton_state: IntArray
-    domain_edge: IntArray
+    _state: IntArray | None
+    _automaton_state: IntArray | None
+    _domain_edge: IntArray | None
+    identity: bool = False
+
+    @property
+    def state(self) -> IntArray:
+        if self._state is None:
+            return np.arange(self.game.n, dtype=np.int64)
+        return self._state
+
+    @property
+    def automaton_state(self) -> IntArray:
+        if self._automaton_state is None:
+            return np.zeros(self.game.n, dtype=np.int64)
+        return self._automaton_state
+
+    @property
+    def domain_edge(self) -> IntArray:
+        if self._domain_edge is None:
+            return np.arange(self.game.m, dtype=np.int64)
+        return self._domain_edge
 
 
 def valuations(graph: GraphLike, automaton: ParityAutomaton) -> IntArray:
@@ -91,6 +113,8 @@ def build_product(
     n_states = len(graph.owner)
     n_q = automaton.n_states
     val = valuations(graph, automaton)
+    if n_q == 1 and int(graph.initial) == 0 and getattr(graph, "bfs_numbered", False):
+        return _relabel(graph, automaton, val, lose)
     offsets = np.asarray(graph.offsets, dtype=np.int64)
     targets = np.asarray(graph.targets, dtype=np.int64)
     degree = np.diff(offsets)
@@ -157,3 +181,27 @@ def build_product(
         raise InternalError("product edge count mismatch")
     game = ParityGame(owner, priority.astype(np.int64), v_offsets, tgt, 0)
     return Product(game, state, aut_state, dom)
+
+
+def _relabel(
+    graph: GraphLike,
+    automaton: ParityAutomaton,
+    val: IntArray,
+    lose: npt.NDArray[np.bool_] | None,
+) -> Product:
+    """The product with a one-state automaton: the state graph itself, relabelled.
+
+    Every vertex is (g, q0) and every edge keeps q0, so the reachable product
+    is the whole state graph with the same numbering — when the graph is
+    numbered by its breadth-first search from state 0 (``bfs_numbered``), as
+    the product's own numbering would be.  Owners, offsets and targets are shared, not copied; only the
+    priorities are new.
+    """
+    q0 = int(automaton.initial)
+    priority = automaton.priority[q0, val].astype(np.int64)
+    owner = np.asarray(graph.owner, dtype=np.int8)
+    if lose is not None:
+        stuck = np.asarray(lose, dtype=bool)
+        priority = np.where(stuck, np.where(owner == ROBOT, 1, 0), priority)
+    game = ParityGame(owner, priority, graph.offsets, graph.targets, 0)
+    return Product(game, None, None, None, identity=True)

@@ -62,6 +62,9 @@ class StateGraph:
     derived: tuple[str, ...] = ()
     ground_actions: int = 0
     two_player: bool = True
+    #: states are numbered by the breadth-first search from ``initial`` (as
+    #: :func:`hrli.compiler.explore.explore` numbers them), so all are reachable
+    bfs_numbered: bool = False
     _derived_of: Callable[[npt.NDArray[np.uint64]], npt.NDArray[np.bool_]] | None = field(
         default=None, repr=False
     )

@@ -165,7 +165,7 @@ def binary_domain(graph: Any, product: Any) -> Any:
     for byte in range(labels.shape[1]):
         label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
     edge_action = np.asarray(graph.edge_action)
-    if len(product.domain_edge) != len(edge_action) or not _is_identity(product.domain_edge):
+    if not product.identity:
         edge_action = edge_action[product.domain_edge]
     return BinaryDomain(
         propositions=tuple(graph.propositions),
@@ -178,11 +178,6 @@ def binary_domain(graph: Any, product: Any) -> Any:
         actions=tuple(graph.actions),
         edge_action=edge_action,
     )
-
-
-def _is_identity(index: Any) -> bool:
-    arr = np.asarray(index)
-    return bool(arr.size == 0 or (arr[0] == 0 and np.all(np.diff(arr) == 1)))
 
 
 def state_atoms(graph: Any) -> list[list[str]]:

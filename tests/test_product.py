@@ -134,3 +134,23 @@ def test_lose_marks_override_priorities() -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     pytest.main([__file__])
+
+
+def test_one_state_automaton_relabels_the_bfs_graph() -> None:
+    """The relabelling shortcut builds the same game as the general layered product."""
+    import dataclasses
+    from pathlib import Path
+
+    from hrli.driver import compile_files
+
+    grid = Path(__file__).resolve().parents[1] / "domains" / "gridworld"
+    res = compile_files(str(grid / "domain.pddl"), str(grid / "problem.pddl"),
+                        str(grid / "task.ltl"), progress=False)
+    assert res.automaton.n_states == 1 and res.product.identity
+    general = build_product(dataclasses.replace(res.graph, bfs_numbered=False), res.automaton)
+    assert not general.identity
+    for key in ("owner", "priority", "offsets", "targets"):
+        assert np.array_equal(getattr(general.game, key), getattr(res.game, key)), key
+    assert np.array_equal(general.state, res.product.state)
+    assert np.array_equal(general.automaton_state, res.product.automaton_state)
+    assert np.array_equal(general.domain_edge, res.product.domain_edge)
