@@ -36,9 +36,10 @@ from hrli.solver.game import HUMAN, ROBOT, BoolArray, IntArray, ParityGame
 class Arena:
     """The game graph with forward and reverse CSR arrays, built once.
 
-    ``in_offsets``/``in_edges`` list, for each vertex ``v``, the ids of the
-    edges entering ``v`` (ascending), and ``in_sources[i]`` is the source of
-    ``in_edges[i]``.
+    ``in_offsets``/``in_sources`` list, for each vertex ``v``, the sources of
+    the edges entering ``v`` (in edge-id order).  Vertex and edge indices are
+    32-bit when the game is below 2³¹ vertices and edges (4 bytes per edge per
+    array instead of 8; numpy indexes with either).
     """
 
     __slots__ = (
@@ -50,7 +51,6 @@ class Arena:
         "targets",
         "source",
         "in_offsets",
-        "in_edges",
         "in_sources",
         "is_robot",
         "is_human",
@@ -61,16 +61,18 @@ class Arena:
         self.game = game
         self.n = game.n
         self.m = game.m
+        index = np.int32 if max(self.n, self.m) < 2**31 - 1 else np.int64
         self.owner = np.asarray(game.owner, dtype=np.int8)
         self.offsets = np.asarray(game.offsets, dtype=np.int64)
-        self.targets = np.asarray(game.targets, dtype=np.int64)
-        self.source = game.source
-        order = np.argsort(self.targets, kind="stable")
+        self.targets = np.asarray(game.targets, dtype=index)
+        self.source = np.repeat(np.arange(self.n, dtype=index), np.diff(self.offsets))
         counts = np.bincount(self.targets, minlength=self.n)
         self.in_offsets = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(counts, out=self.in_offsets[1:])
-        self.in_edges = order.astype(np.int64)
+        del counts
+        order = np.argsort(self.targets, kind="stable")
         self.in_sources = self.source[order]
+        del order
         self.is_robot = self.owner == ROBOT
         self.is_human = self.owner == HUMAN
         self._stamp = np.zeros(self.n, dtype=np.int64)

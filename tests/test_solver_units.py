@@ -300,3 +300,18 @@ def test_pgsolver_errors(text: str, message: str) -> None:
 def test_pgsolver_comments_and_several_statements_per_line() -> None:
     g = parse_pgsolver("parity 1; # header\n0 2 0 0,1; 1 1 1 1,0;\n")
     assert g.n == 2 and g.m == 4
+
+
+def test_scc_with_parallel_edges_equals_tarjan() -> None:
+    """Parallel edges (two actions between the same states) must not confuse the SCC routine."""
+    rng = np.random.default_rng(7)
+    n = 300
+    src = np.repeat(np.arange(n), 3)
+    tgt = rng.integers(0, n, size=len(src))
+    tgt[1::3] = tgt[0::3]  # every vertex has a doubled edge
+    g = ParityGame.from_edges(np.zeros(n), np.zeros(n), src, tgt)
+    a = Arena(g)
+    for mask in (None, rng.random(n) < 0.7):
+        fast, count = strongly_connected_components(a.offsets, a.targets, mask)
+        plain, plain_count = _tarjan(a.offsets, a.targets, mask)
+        assert count == plain_count and _partition(fast) == _partition(plain)
