@@ -183,11 +183,21 @@ class PendingTranslation:
         self.fresh_to_name = fresh_to_name
         self.timeout = timeout
         self.started = time.monotonic()
+        # Hand the formula over now, so that Spot translates while the caller
+        # grounds: the time limit runs from here, and a long grounding must
+        # not eat it.  (A formula is far below a pipe's buffer: no blocking.)
+        assert process.stdin is not None
+        try:
+            process.stdin.write(formula)
+            process.stdin.close()
+        except (BrokenPipeError, OSError):
+            pass  # the child died; result() reports its exit status
+        process.stdin = None
 
     def result(self) -> ParityAutomaton:
         remaining = max(self.timeout - (time.monotonic() - self.started), 0.01)
         try:
-            out, err = self.process.communicate(self.formula, timeout=remaining)
+            out, err = self.process.communicate(timeout=remaining)
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.communicate()

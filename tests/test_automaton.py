@@ -136,3 +136,15 @@ def test_timeout_is_reported_as_a_user_error() -> None:
     pending = start_translation(big, names, timeout=0.001)
     with pytest.raises(TranslationTimeout, match="within"):
         pending.result()
+
+
+def test_translation_runs_while_the_caller_works() -> None:
+    """The time limit counts Spot's work from submission, in parallel with grounding:
+    a caller busy for longer than the limit still gets a translation that took
+    far less (a 5×5 gridworld grounds for over a minute on a loaded machine)."""
+    import time
+
+    pending = start_translation(G(F(P("a"))), ("a",), timeout=3.0)
+    time.sleep(4.0)  # the caller grounds for longer than the limit
+    aut = pending.result()
+    assert aut.n_states == 1
