@@ -22,6 +22,8 @@ positions):
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import os
 from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
@@ -32,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrli.errors import HrliError, TemplateFileError
-from hrli.fileio import is_array_file, read_array_file
+from hrli.fileio import is_array_file, read_array_file, read_regular
 
 FORMAT = "hrli-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -124,6 +126,9 @@ class Templates:
     status: Mapping[str, Any]
     raw_stats: Mapping[str, Any]
     _vertex_of: Mapping[tuple[int, int], int]
+    #: SHA-256 of the file's bytes (None when built from a mapping): what event logs
+    #: record, so that a replay can tell the file it was played on from another one
+    digest: str | None = None
 
     # ----------------------------------------------------------------- queries
     @property
@@ -240,17 +245,33 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
                 header, arrays = read_array_file(path)
             except HrliError as exc:
                 raise TemplateFileError(str(exc)) from None
-            return _build_binary(header, arrays, path)
+            # The digest identifies the file in session logs, as for JSON.
+            return dataclasses.replace(_build_binary(header, arrays, path),
+                                       digest=_file_digest(path))
         try:
-            with open(path, encoding="utf-8") as handle:
-                doc = json.load(handle)
-        except OSError as exc:
-            raise TemplateFileError(f"cannot read {path}: {exc.strerror}") from None
+            data = read_regular(path, what="templates file")
+        except HrliError as exc:
+            raise TemplateFileError(str(exc)) from None
+        try:
+            doc = json.loads(data)
         except json.JSONDecodeError as exc:
             raise TemplateFileError(
                 f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
             ) from None
+        except UnicodeDecodeError as exc:
+            raise TemplateFileError(
+                f"{path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
+            ) from None
+        return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
+
+
+def _file_digest(path: str) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        while chunk := handle.read(1 << 24):
+            digest.update(chunk)
+    return digest.hexdigest()
 
 
 class _Checker:
