@@ -194,8 +194,8 @@ def _relabel(
     Every vertex is (g, q0) and every edge keeps q0, so the reachable product
     is the whole state graph with the same numbering — when the graph is
     numbered by its breadth-first search from state 0 (``bfs_numbered``), as
-    the product's own numbering would be.  Owners, offsets and targets are shared, not copied; only the
-    priorities are new.
+    the product's own numbering would be.  Owners, offsets and targets are
+    shared, not copied; only the priorities are new.
     """
     q0 = int(automaton.initial)
     priority = automaton.priority[q0, val].astype(np.int64)

@@ -18,8 +18,8 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 from hrli import __version__
 from hrli.errors import HrliError

@@ -753,7 +753,7 @@ class _AtSource(Mapping[int, tuple[int, ...]]):
         found = self.get(v)
         if found is None:
             raise KeyError(v)
-        return found  # type: ignore[no-any-return]
+        return found
 
     def keys_list(self) -> list[int]:
         if self._keys is None:
@@ -791,7 +791,7 @@ class _GroupsAt(Mapping[int, tuple[int, ...]]):
         found = self.get(key)
         if found is None:
             raise KeyError(key)
-        return found  # type: ignore[no-any-return]
+        return found
 
     def keys_list(self) -> list[int]:
         if self._keys is None:
@@ -839,7 +839,7 @@ class _PairIndex(Mapping[tuple[int, int], int]):
         found = self.get(key)
         if found is None:
             raise KeyError(key)
-        return found  # type: ignore[no-any-return]
+        return found
 
     def __iter__(self) -> Iterator[tuple[int, int]]:
         return iter(zip(self.state.tolist(), self.aut.tolist(), strict=True))
@@ -899,7 +899,9 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
         raise ck.fail("`edges.offsets` must rise from 0 to the number of edges")
     if n and bool(np.any(degree == 0)):
         v = int(np.flatnonzero(degree == 0)[0])
-        raise ck.fail(f"vertex {int(ids[v])} has no out-edge (every game in the file must be total)")
+        raise ck.fail(
+            f"vertex {int(ids[v])} has no out-edge (every game in the file must be total)"
+        )
     bounded("edges.target", target, n)
     if n and len(np.unique(ids)) != n:
         raise ck.fail("`vertices.id` has duplicate ids")
@@ -933,7 +935,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
         g_off = arr(key + "live_groups.offsets", len(cond) + 1).astype(np.int64)
         g_edges = arr(key + "live_groups.edges")
         bounded(key + "live_groups.edges", g_edges, m)
-        if int(g_off[0]) != 0 or int(g_off[-1]) != len(g_edges) or bool(np.any(np.diff(g_off) <= 0)):
+        rising = bool(np.all(np.diff(g_off) > 0))
+        if int(g_off[0]) != 0 or int(g_off[-1]) != len(g_edges) or not rising:
             raise ck.fail(f"`{key}live_groups.offsets` must rise strictly from 0 (no empty group)")
         groups = []
         for gi in range(len(cond)):

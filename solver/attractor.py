@@ -28,6 +28,8 @@ kind or another, so dead ends do not arise there.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hrli.solver.game import HUMAN, ROBOT, BoolArray, IntArray, ParityGame
@@ -61,7 +63,7 @@ class Arena:
         self.game = game
         self.n = game.n
         self.m = game.m
-        index = np.int32 if max(self.n, self.m) < 2**31 - 1 else np.int64
+        index: Any = np.int32 if max(self.n, self.m) < 2**31 - 1 else np.int64
         self.owner = np.asarray(game.owner, dtype=np.int8)
         self.offsets = np.asarray(game.offsets, dtype=np.int64)
         self.targets = np.asarray(game.targets, dtype=index)

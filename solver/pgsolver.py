@@ -184,6 +184,91 @@ _ALLOWED[np.frombuffer(b"0123456789 ,;\n\r\t", dtype=np.uint8)] = True
 _HEADER = re.compile(rb"\A\s*parity[ \t]+[0-9]+[ \t]*;")
 
 
+_WHITE = np.zeros(256, dtype=bool)
+_WHITE[np.frombuffer(b" \n\r\t", dtype=np.uint8)] = True
+
+
+def _parse_canonical(data: bytes) -> ParityGame | None:
+    """The layout every tool writes, read with elementwise numpy only (no search).
+
+    ``id priority owner s1,s2,...;`` with one space between the first three
+    fields, commas (and nothing else) between successors, ``;`` and then only
+    whitespace between statements.  The byte right after each number then
+    tells what comes next (`` `` a field, ``,`` a successor, ``;`` a new
+    statement), so the statement structure follows from one comparison per
+    number.  Anything else returns ``None`` for :func:`_parse_fast`, which
+    allows any whitespace; when the ids are ``0 … n-1`` in order (as written
+    by :func:`write_pgsolver`) the CSR arrays come straight out of the file,
+    without sorting.
+    """
+    header = _HEADER.match(data)
+    body = data[header.end() :] if header else data
+    b = np.frombuffer(body, dtype=np.uint8)
+    # One counting pass checks the alphabet and counts the separators.
+    histogram = np.bincount(b, minlength=256)
+    if b.size == 0 or histogram[~_ALLOWED].any():
+        return None
+    digits = (b >= 48) & (b <= 57)
+    edge = np.diff(digits.view(np.int8), prepend=np.int8(0), append=np.int8(0))
+    del digits
+    bounds = np.flatnonzero(edge)
+    del edge
+    starts, ends = bounds[0::2], bounds[1::2]  # digit runs alternate start/end
+    del bounds
+    if starts.size < 4 or int((ends - starts).max()) > _SAFE_DIGITS:
+        return None
+    if b[: starts[0]].size and not _WHITE[b[: starts[0]]].all():
+        return None  # a separator before the first number
+    tail = b[ends[-1] :]
+    if tail.size == 0 or tail[0] != 59 or not _WHITE[tail[1:]].all():
+        return None  # not ';' and whitespace after the last number
+    after = b[ends[:-1]]  # the byte right after each number but the last
+    semi = after == 59
+    gap = starts[1:] - ends[:-1]
+    if not (semi | (gap == 1)).all():
+        return None  # a space or comma gap with more in it
+    # Between statements only ';' and whitespace: every ';' and ',' of the
+    # body must be one of the bytes right after a number.
+    if int(histogram[59]) != int(np.count_nonzero(semi)) + 1 or int(histogram[44]) != int(
+        np.count_nonzero(after == 44)
+    ):
+        return None
+    del gap
+    new_stmt = np.empty(starts.size, dtype=bool)
+    new_stmt[0] = True
+    new_stmt[1:] = semi
+    first = np.flatnonzero(new_stmt)
+    count = np.diff(np.append(first, starts.size))
+    if (count < 4).any():
+        return None
+    field = np.arange(starts.size, dtype=np.int64) - np.repeat(first, count)
+    # A space after fields 0-2, a comma between successors.
+    inner = ~semi
+    if ((after[inner] == 32) != (field[:-1][inner] <= 2)).any():
+        return None
+    del after, semi, inner, starts, ends
+    values = np.fromstring(  # noqa: NPY201 - text mode (sep=" ") is not deprecated
+        body.translate(_SEPARATORS).decode("ascii"), dtype=np.int64, sep=" "
+    )
+    if values.size != field.size:
+        return None
+    id_arr = values[first]
+    n = id_arr.size
+    if not np.array_equal(id_arr, np.arange(n, dtype=np.int64)):
+        return None  # ids in another order: _parse_fast sorts them
+    priority = values[first + 1]
+    owner = values[first + 2]
+    if ((owner != 0) & (owner != 1)).any():
+        return None
+    targets = values[field >= 3]
+    del values, field
+    if targets.size and (int(targets.min()) < 0 or int(targets.max()) >= n):
+        return None  # an undefined successor: the exact reader names it
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(count - 3, out=offsets[1:])
+    return ParityGame(owner.astype(np.int8), priority, offsets, targets, 0, id_arr)
+
+
 def _parse_fast(data: bytes) -> ParityGame | None:
     """The common case, vectorised over the bytes of the file.
 
@@ -298,7 +383,7 @@ def parse_pgsolver(
         data = text.encode("ascii")
     except UnicodeEncodeError:
         data = b""
-    fast = _parse_fast(data) if data else None
+    fast = (_parse_canonical(data) or _parse_fast(data)) if data else None
     if fast is not None:
         return fast
     head = text.lstrip()
@@ -430,7 +515,7 @@ def read_pgsolver(path: str | Path, dead_end: DeadEnd = "error") -> ParityGame:
     p = Path(path)
     data = read_regular(p, limit=MAX_PGSOLVER_BYTES, what="game file")
     if dead_end in ("error", "loop-lose"):
-        fast = _parse_fast(data)
+        fast = _parse_canonical(data) or _parse_fast(data)
         if fast is not None:
             return fast
     try:

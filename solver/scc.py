@@ -12,6 +12,8 @@ recursion limit.  It is the same bookkeeping as networkx's
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hrli.solver.game import BoolArray, IntArray
@@ -45,12 +47,13 @@ def strongly_connected_components(
     if n == 0:
         return np.zeros(0, dtype=np.int64), 0
     inside = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-    index = np.int32 if n < 2**31 - 1 and len(targets) < 2**31 - 1 else np.int64
+    index: Any = np.int32 if n < 2**31 - 1 and len(targets) < 2**31 - 1 else np.int64
     if mask is None:
-        indptr = np.asarray(offsets, dtype=index)
-        indices = np.asarray(targets, dtype=index)
+        # Copies: making the matrix canonical below rewrites them in place.
+        indptr = np.array(offsets, dtype=index)
+        indices = np.array(targets, dtype=index)
     else:
-        degree = np.diff(np.asarray(offsets))
+        degree: Any = np.diff(np.asarray(offsets, dtype=np.int64))
         source = np.repeat(np.arange(n, dtype=index), degree)
         keep = inside[source] & inside[targets]
         indices = np.asarray(targets[keep], dtype=index)

@@ -433,7 +433,7 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
     if len(np.unique(ids)) != n:
         raise r.fail("vertices.id", "duplicate vertex ids")
     initial_id = header.get("initial_vertex")
-    hits = np.flatnonzero(ids == initial_id) if type(initial_id) is int else []
+    hits: Any = np.flatnonzero(ids == initial_id) if type(initial_id) is int else []
     if len(hits) != 1:
         raise r.fail("initial_vertex", f"unknown vertex id {initial_id!r}")
     c_off = column("condition_sets.offsets")

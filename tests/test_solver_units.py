@@ -310,7 +310,51 @@ def test_scc_with_parallel_edges_equals_tarjan() -> None:
     tgt[1::3] = tgt[0::3]  # every vertex has a doubled edge
     g = ParityGame.from_edges(np.zeros(n), np.zeros(n), src, tgt)
     a = Arena(g)
+    before = a.targets.copy()
     for mask in (None, rng.random(n) < 0.7):
         fast, count = strongly_connected_components(a.offsets, a.targets, mask)
+        assert np.array_equal(a.targets, before)  # the caller's arrays are not rewritten
         plain, plain_count = _tarjan(a.offsets, a.targets, mask)
         assert count == plain_count and _partition(fast) == _partition(plain)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_canonical_pgsolver_reader_equals_the_general_one(seed: int) -> None:
+    """The canonical-layout reader gives the general vectorised reader's game, and
+    declines (None) every layout it does not handle, which the others then read."""
+    from hrli.solver.pgsolver import _parse_canonical, _parse_fast
+
+    rng = np.random.default_rng(seed)
+    n = 200
+    degree = rng.integers(1, 4, size=n)
+    game = ParityGame.from_edges(
+        rng.integers(0, 2, size=n), rng.integers(0, 9, size=n), np.repeat(np.arange(n), degree),
+        rng.integers(0, n, size=int(degree.sum())),
+    )
+    text = write_pgsolver(game, start=False)
+    data = text.encode()
+    fast, canon = _parse_fast(data), _parse_canonical(data)
+    assert fast is not None and canon is not None
+    for key in ("owner", "priority", "offsets", "targets", "ids"):
+        assert np.array_equal(getattr(fast, key), getattr(canon, key)), key
+    assert canon.initial == fast.initial == 0
+    # Layouts left to the other readers: extra spaces, ids out of order, a
+    # successor that is not defined, a name, a dead end.
+    lines = text.splitlines()
+    body = "\n".join(lines[1:]) + "\n"
+    variants = [
+        lines[0] + "\n" + body.replace(",", " , ", 1),
+        lines[0] + "\n" + body.replace(" ", "  ", 1),
+        "\n".join([lines[0], lines[2], lines[1], *lines[3:]]) + "\n",
+        text.replace(";", f",{n + 5};", 2),
+        text.replace(";", ' "v";', 2),
+        "\n".join([lines[0], "0 1 0;", *lines[2:]]) + "\n",
+        text + "start 3;\n",
+    ]
+    for variant in variants:
+        assert _parse_canonical(variant.encode()) is None, variant[:80]
+    # ... and the ones the canonical reader declines are still read (or refused) as before.
+    swapped = parse_pgsolver(variants[2])
+    assert np.array_equal(np.sort(swapped.ids), np.arange(n))
+    spaced = parse_pgsolver(variants[0])
+    assert np.array_equal(spaced.targets, game.targets)
