@@ -5,12 +5,18 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hrli-installed
 
-.PHONY: demo test lint bench clean browser
+.PHONY: demo test test-corpus lint bench clean browser
 
+# The ROS wheels pull in lark-parser 0.12 (for message generation, which works with
+# lark 1.x too); it installs into the same `lark` package as lark 1.x, overwrites it
+# when installed later and brings stubs that hide lark 1.x's types from mypy.  The
+# last two lines remove it and put lark 1.x's files back (README, "Dependencies").
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,ros,pettingzoo]'
+	$(BIN)/python -m pip uninstall --quiet --yes lark-parser
+	$(BIN)/python -m pip install --quiet --force-reinstall --no-deps 'lark>=1.1.9'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -20,6 +26,12 @@ demo: $(STAMP)
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -q
+
+# The corpus tests on every pair of tests/data/pddl, not only the subsets of
+# `make test` (tests/data/README.md); about ten minutes on two cores.
+test-corpus: $(STAMP)
+	HRLI_FULL_CORPUS=1 $(BIN)/python -m pytest -q tests/test_pddl_corpus.py \
+	    tests/test_pddl_roundtrip.py tests/test_ground_corpus.py
 
 # The browser tests of `hrli play` drive Debian's Chromium through Playwright
 # (Playwright's own browser download cannot work offline).  As root with apt,

@@ -15,14 +15,18 @@ import json
 import math
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from hrli import __version__
+from hrli import __version__, progress
 from hrli.errors import HrliError
+
+if TYPE_CHECKING:
+    from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -63,6 +67,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="what a player with no applicable action does (default: wait)",
     )
     p.add_argument(
+        "--backend",
+        choices=("explicit", "symbolic", "auto"),
+        default="explicit",
+        help="explicit state arrays, BDDs (symbolic), or auto: symbolic when the explicit "
+        "engine would not fit in memory (docs/symbolic.md; default: explicit)",
+    )
+    p.add_argument(
         "--max-states",
         type=int,
         default=5_000_000,
@@ -96,7 +107,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave timings out of the JSON (byte-identical output across runs)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -130,8 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
         "HOA (spot-state-player 1 = robot) format.",
     )
     p.add_argument("game", metavar="GAME")
-    p.add_argument("-o", "--output", metavar="JSON", help="templates file (default: stdout)")
+    p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    _solver_argument(p)
     p.add_argument(
         "--output-format",
         choices=("auto", "json", "binary"),
@@ -280,6 +294,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=cmd_experiment)
 
+    p = sub.add_parser(
+        "ros",
+        help="run the adaptive robot as the ROS 2 node hrli_robot",
+        description="Start the ROS 2 node hrli_robot on a robot's templates file: it reads "
+        "the human's moves on hrli/human_action and publishes hrli/robot_action, "
+        "hrli/feedback and hrli/state (docs/runtime.md, 'ROS 2'). Needs the 'ros' extra.",
+    )
+    p.add_argument("templates", metavar="TEMPLATES", help="the robot's templates file")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold in [0, 1] (ROS parameter 'alpha')")
+    p.add_argument("--seed", type=int, help="seed of the robot's choices (ROS parameter 'seed')")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                   metavar="ARG", help="the rest are ROS's own arguments, e.g. "
+                   "--ros-args -r __ns:=/arm (a namespace for every topic)")
+    p.set_defaults(run=cmd_ros)
+
     from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
 
     add_overcooked_parsers(sub)
@@ -293,9 +323,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
     p.add_argument("--list", action="store_true", help="list the bundled names instead")
     p.add_argument("--force", action="store_true", help="overwrite files that differ")
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
     p.set_defaults(run=cmd_examples)
+    for command in sub.choices.values():
+        _display_arguments(command)
     return parser
+
+
+def _display_arguments(p: argparse.ArgumentParser) -> None:
+    """``-q`` and ``--show-progress`` on every subcommand (hrli.progress)."""
+    if "-q" not in p._option_string_actions:
+        p.add_argument(
+            "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+        )
+    p.add_argument(
+        "--show-progress",
+        action="store_true",
+        help="show progress on stderr even when it is not a terminal (by default progress "
+        "is shown on a terminal only; off with -q)",
+    )
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
@@ -315,10 +363,6 @@ def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
 # ---------------------------------------------------------------------------
 
 
-def _progress_default() -> bool:
-    return sys.stderr.isatty()
-
-
 def _warn(warning: object) -> None:
     print(f"hrli: {warning}", file=sys.stderr)
 
@@ -326,6 +370,36 @@ def _warn(warning: object) -> None:
 def _say(args: argparse.Namespace, text: str) -> None:
     if not getattr(args, "quiet", False):
         print(text, file=sys.stderr)
+
+
+def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
+                      stem: str | None, task_path: str) -> int:
+    """Write the symbolic templates file (docs/symbolic.md) and print the verdict."""
+    from hrli.compiler.export import write_atomic
+
+    if args.hoa or args.pg:
+        raise HrliError("the symbolic backend writes no HOA or pgsolver game (it has no "
+                        "explicit vertices); drop --hoa/--pg, or use --backend explicit")
+    start = time.perf_counter()
+    out = args.output or ((stem or Path(task_path).stem) + ".templates.bdd")
+    write_atomic(out, result.to_text())
+    result.timings["export"] = time.perf_counter() - start
+    stats = result.stats
+    if args.stats:
+        print(json.dumps({**stats, "backend": "symbolic",
+                          "seconds": {k: round(v, 4) for k, v in result.timings.items()}},
+                         sort_keys=True))
+    win = result.initial_cooperative
+    alone = result.initial_robot_wins
+    _say(
+        args,
+        f"hrli (symbolic): {stats['states']} states, {stats['automaton_states']} automaton "
+        f"states, {stats['vertices']} vertices, {stats['edges']} edges; "
+        f"{'cooperative win' if win else 'NOT winnable even with a cooperative human'}"
+        f"{f'; the {args.objective} also wins alone' if alone else ''}"
+        f"; {sum(result.timings.values()):.2f} s" + ("" if out == "-" else f" → {out}"),
+    )
+    return EXIT_OK if win else EXIT_NEGATIVE
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
@@ -349,21 +423,24 @@ def cmd_compile(args: argparse.Namespace) -> int:
         dead_end=args.dead_end,
         max_states=args.max_states,
         ltl_timeout=args.ltl_timeout,
-        progress=_progress_default(),
         on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
     )
+    if getattr(result, "backend", "explicit") == "symbolic":
+        return _symbolic_summary(args, result, stem, task_path)
     start = time.perf_counter()
     binary = _binary_output(args.format, args.output, result.game.m)
     out = args.output or (
         (stem or Path(task_path).stem) + (".templates.bin" if binary else ".templates.json")
     )
-    result.write(out, binary=binary, timings=not args.no_timings)
-    if args.hoa:
-        write_atomic(args.hoa, game_to_hoa(result.game))
-    if args.pg:
-        from hrli.solver.pgsolver import write_pgsolver
+    with progress.stage("export"):
+        result.write(out, binary=binary, timings=not args.no_timings)
+        if args.hoa:
+            write_atomic(args.hoa, game_to_hoa(result.game))
+        if args.pg:
+            from hrli.solver.pgsolver import write_pgsolver
 
-        write_atomic(args.pg, write_pgsolver(result.game))
+            write_atomic(args.pg, write_pgsolver(result.game))
     result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:
@@ -420,39 +497,74 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states, progress=_progress_default()
+        domain, problem, max_states=args.max_states
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
     return EXIT_OK
 
 
+def _solver_argument(p: argparse.ArgumentParser) -> None:
+    """``--solver``: its choices and its help come from the one registry."""
+    from hrli.solver.registry import SOLVERS
+
+    lines = "; ".join(f"{i} ({SOLVERS[i].kind}): {SOLVERS[i].description}" for i in sorted(SOLVERS))
+    p.add_argument(
+        "--solver",
+        choices=sorted(SOLVERS),
+        default="cosmo",
+        metavar="NAME",
+        help="a templates solver writes the templates file, a zero-sum solver only the "
+        f"winning regions (default: cosmo). Solvers: {lines}",
+    )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from hrli.compiler.export import dumps, templates_document, write_atomic
-    from hrli.solver.templates import synthesize
+    from hrli.solver.registry import SOLVERS
 
     fmt = args.format
     if fmt == "auto":
         fmt = "hoa" if _looks_like_hoa(args.game) else "pg"
     start = time.perf_counter()
-    if fmt == "hoa":
-        from hrli.compiler.hoa import read_hoa_game
+    with progress.stage("parse"):
+        if fmt == "hoa":
+            from hrli.compiler.hoa import read_hoa_game
 
-        game = read_hoa_game(args.game)
-    else:
-        from hrli.solver.pgsolver import read_pgsolver
+            game = read_hoa_game(args.game)
+        else:
+            from hrli.solver.pgsolver import read_pgsolver
 
-        game = read_pgsolver(
-            args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
-        )
+            game = read_pgsolver(
+                args.game, dead_end="loop-lose" if args.dead_end == "lose" else "error"
+            )
     parsed = time.perf_counter()
-    pair = synthesize(game)
+    with progress.stage("solve"):
+        result = SOLVERS[args.solver].factory().solve(game)
     solved = time.perf_counter()
+    timings = None if args.no_timings else {"parse": parsed - start, "solve": solved - parsed}
+    pair = result.templates
+    if pair is None:  # a zero-sum solver: the regions, as oink prints them
+        ids = game.ids if game.ids is not None else range(game.n)
+        regions = {
+            "format": "hrli-regions",
+            "version": 1,
+            "solver": args.solver,
+            "source": {"kind": fmt, "game": args.game},
+            "initial_vertex": int(ids[game.initial]) if game.n else None,
+            "winning_regions": {
+                who: sorted(int(ids[v]) for v in range(game.n) if wins[v])
+                for who, wins in (("robot", result.robot_wins), ("human", result.human_wins))
+            },
+        }
+        if timings is not None:
+            regions["timings"] = timings
+        write_atomic(args.output or "-", dumps(regions))
+        return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
     fields: dict[str, Any] = {
         "source": {"kind": fmt, "game": args.game},
         "stats": {"vertices": game.n, "edges": game.m},
-        "timings": None if args.no_timings else {"parse": parsed - start,
-                                                 "solve": solved - parsed},
+        "timings": timings,
     }
     out = args.output or "-"
     if _binary_output(args.output_format, out, 0):
@@ -497,7 +609,8 @@ def cmd_dump(args: argparse.Namespace) -> int:
 def cmd_verify(args: argparse.Namespace) -> int:
     from hrli.solver.verifier import main_verify
 
-    return main_verify(args.templates)
+    with progress.stage("verify"):
+        return main_verify(args.templates)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -518,6 +631,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     args.root = args.domains or str(root())
     return main_experiment_cli(args)
+
+
+def cmd_ros(args: argparse.Namespace) -> int:
+    from hrli.envs.ros import main_ros
+
+    ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
+    return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
 
 
 def _name_stem(files: Sequence[str]) -> str | None:
@@ -644,15 +764,93 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 class Terminated(BaseException):
     """SIGTERM or SIGHUP arrived: unwind (so ``finally`` blocks kill child
-    processes and remove temporary files), then exit 128 + the signal number."""
+    processes and remove temporary files), then exit 128 + the signal number.
 
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
+    One subclass per signal, so that the exception can be raised by its type
+    alone in the command's thread (see :func:`_run_deep`)."""
+
+    signum = 0
+
+
+_TERMINATED: dict[int, type[Terminated]] = {}
+
+
+def _terminated(signum: int) -> type[Terminated]:
+    if signum not in _TERMINATED:
+        _TERMINATED[signum] = type(f"Terminated{signum}", (Terminated,), {"signum": signum})
+    return _TERMINATED[signum]
 
 
 def _raise_terminated(signum: int, _frame: object) -> None:
-    raise Terminated(signum)
+    raise _terminated(signum)()
+
+
+#: The stack and recursion depth commands run with.  The front ends and
+#: evaluators recurse over the input's nesting; 1,000 nested ``(and`` in
+#: PDDL, 500 nested ``!`` in a task, a chain of 1,000 definitions must work.
+#: Deeper input is refused by its reader with a position, and anything that
+#: still recurses too far is reported as input nested too deeply (exit 2).
+COMMAND_STACK_BYTES = 256 << 20
+COMMAND_RECURSION_LIMIT = 30_000
+#: Commands that must run on the main thread (uvicorn installs signal handlers).
+_MAIN_THREAD_COMMANDS = ("play",)
+
+
+def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
+    """Raise ``exc_type`` in ``thread`` at its next bytecode (how Ctrl-C reaches it)."""
+    import ctypes
+
+    if thread.ident is not None:
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(
+            ctypes.c_ulong(thread.ident), ctypes.py_object(exc_type)
+        )
+
+
+def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run the command on a thread with a large stack and a high recursion limit.
+
+    The main thread's stack cannot grow, and a high recursion limit on it
+    would crash the interpreter instead of raising :class:`RecursionError`.
+    Signals reach the main thread, which passes them on as exceptions.
+    """
+    if (
+        args.command in _MAIN_THREAD_COMMANDS
+        or threading.current_thread() is not threading.main_thread()
+    ):
+        return handler(args)
+    outcome: dict[str, Any] = {}
+    done = threading.Event()
+
+    def target() -> None:
+        try:
+            outcome["value"] = handler(args)
+        except BaseException as exc:  # re-raised on the main thread
+            outcome["error"] = exc
+        finally:
+            done.set()
+
+    previous_stack = threading.stack_size(COMMAND_STACK_BYTES)
+    try:
+        worker = threading.Thread(target=target, name="hrli-command", daemon=True)
+        worker.start()
+    finally:
+        threading.stack_size(previous_stack)
+    previous_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(previous_limit, COMMAND_RECURSION_LIMIT))
+    try:
+        # Waiting on an Event, not on join(): an exception that interrupts
+        # Thread.join can leave the thread reported dead while it runs.
+        while not done.is_set():
+            try:
+                done.wait(0.25)
+            except (KeyboardInterrupt, Terminated) as exc:
+                _raise_in(worker, type(exc))
+        worker.join()
+    finally:
+        sys.setrecursionlimit(previous_limit)
+    if "error" in outcome:
+        raise outcome["error"]
+    return int(outcome["value"])
 
 
 def _install_signal_handlers() -> list[tuple[int, object]]:
@@ -672,9 +870,13 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    previous_display = progress.configured()
+    progress.configure(
+        False if getattr(args, "quiet", False) else (True if args.show_progress else None)
+    )
     saved = _install_signal_handlers()
     try:
-        return handler(args)
+        return _run_deep(handler, args)
     except HrliError as exc:
         print(f"hrli: {exc}", file=sys.stderr)
         return getattr(exc, "exit_code", EXIT_USAGE)
@@ -684,6 +886,13 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     except Terminated as exc:
         print(f"hrli: terminated by {signal.Signals(exc.signum).name}", file=sys.stderr)
         return 128 + exc.signum
+    except RecursionError:
+        print(
+            "hrli: the input is nested too deeply for hrli (formulas, expressions or "
+            "JSON beyond the nesting limits in the README)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     except BrokenPipeError:
         return EXIT_OK
     except MemoryError:
@@ -707,6 +916,7 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         )
         return EXIT_INTERNAL
     finally:
+        progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
 
@@ -723,7 +933,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def compile_main(argv: Sequence[str] | None = None) -> int:
-    """``hrli-compile …`` is ``hrli compile …`` (the design card's name)."""
+    """``hrli-compile …`` is ``hrli compile …``, under the name of a standalone compiler."""
     parser = build_parser()
     args = list(sys.argv[1:] if argv is None else argv)
     if args and args[0] in ("-h", "--help"):

@@ -10,7 +10,6 @@ turns vertex ids into positions.  A malformed file raises
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import HrliError, TemplateFileError
+from hrli.errors import HrliError, TemplateFileError, parse_json
 from hrli.fileio import is_array_file, read_array_file
 
 __all__ = ["LiveGroupSpec", "TemplateSpec", "VerifierInput", "load_templates", "parse_templates"]
@@ -103,12 +102,7 @@ def load_templates(path: str) -> VerifierInput:
         raise TemplateFileError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise TemplateFileError(f"{path}: not UTF-8 text: {exc.reason}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise TemplateFileError(
-            f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-        ) from None
+    doc = parse_json(text, str(path), TemplateFileError)
     return parse_templates(doc, path)
 
 
