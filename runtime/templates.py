@@ -730,57 +730,16 @@ class _SortedEdges(Collection[int]):
         return tuple(self.edges[a:b].tolist())
 
 
-class _AtSource(Mapping[int, tuple[int, ...]]):
-    """Vertex -> the group's edges leaving it (edge ids are grouped by source)."""
+class _Lookup(Mapping[int, tuple[int, ...]]):
+    """A read-only mapping answered by :meth:`get`; its keys are listed only if asked."""
 
-    def __init__(self, edges: _SortedEdges, offsets: IntArray) -> None:
-        self.edges = edges
-        self.offsets = offsets
-        self._keys: list[int] | None = None
-
-    def get(self, v: Any, default: Any = None) -> Any:
-        if not isinstance(v, (int, np.integer)) or not 0 <= v < len(self.offsets) - 1:
-            return default
-        found = self.edges.between(int(self.offsets[v]), int(self.offsets[v + 1]))
-        return found if found else default
-
-    def __getitem__(self, v: int) -> tuple[int, ...]:
-        found = self.get(v)
-        if found is None:
-            raise KeyError(v)
-        return found
-
-    def keys_list(self) -> list[int]:
-        if self._keys is None:
-            src = np.searchsorted(self.offsets, self.edges.edges, side="right") - 1
-            self._keys = np.unique(src).tolist()
-        return self._keys
-
-    def __iter__(self) -> Iterator[int]:
-        return iter(self.keys_list())
-
-    def __len__(self) -> int:
-        return len(self.keys_list())
-
-
-class _GroupsAt(Mapping[int, tuple[int, ...]]):
-    """Vertex (or edge) -> indices of the live groups it belongs to, asked group by group.
-
-    A template has few live groups, so a query looks into each one by binary
-    search instead of a table with an entry per vertex.
-    """
-
-    def __init__(self, groups: Sequence[LiveGroup], by_edge: bool) -> None:
-        self.groups = groups
-        self.by_edge = by_edge
-        self._keys: list[int] | None = None
+    _keys: list[int] | None = None
 
     def get(self, key: Any, default: Any = None) -> Any:
-        if self.by_edge:
-            hits = tuple(g.index for g in self.groups if key in g.edge_set)
-        else:
-            hits = tuple(g.index for g in self.groups if g.at_source.get(key) is not None)
-        return hits if hits else default
+        raise NotImplementedError
+
+    def all_keys(self) -> list[int]:
+        raise NotImplementedError
 
     def __getitem__(self, key: int) -> tuple[int, ...]:
         found = self.get(key)
@@ -790,9 +749,7 @@ class _GroupsAt(Mapping[int, tuple[int, ...]]):
 
     def keys_list(self) -> list[int]:
         if self._keys is None:
-            parts = [np.asarray(list(g.edge_set if self.by_edge else g.at_source), dtype=np.int64)
-                     for g in self.groups]
-            self._keys = (np.unique(np.concatenate(parts)).tolist() if parts else [])
+            self._keys = self.all_keys()
         return self._keys
 
     def __iter__(self) -> Iterator[int]:
@@ -800,6 +757,50 @@ class _GroupsAt(Mapping[int, tuple[int, ...]]):
 
     def __len__(self) -> int:
         return len(self.keys_list())
+
+
+class _AtSource(_Lookup):
+    """Vertex -> the group's edges leaving it (edge ids are grouped by source)."""
+
+    def __init__(self, edges: _SortedEdges, offsets: IntArray) -> None:
+        self.edges = edges
+        self.offsets = offsets
+        self._keys = None
+
+    def get(self, v: Any, default: Any = None) -> Any:
+        if not isinstance(v, (int, np.integer)) or not 0 <= v < len(self.offsets) - 1:
+            return default
+        found = self.edges.between(int(self.offsets[v]), int(self.offsets[v + 1]))
+        return found if found else default
+
+    def all_keys(self) -> list[int]:
+        src = np.searchsorted(self.offsets, self.edges.edges, side="right") - 1
+        return list(np.unique(src).tolist())
+
+
+class _GroupsAt(_Lookup):
+    """Vertex (or edge) -> indices of the live groups it belongs to, asked group by group.
+
+    A template has few live groups, so a query looks into each one by binary
+    search instead of a table with an entry per vertex.
+    """
+
+    def __init__(self, groups: Sequence[LiveGroup], by_edge: bool) -> None:
+        self.groups = groups
+        self.by_edge = by_edge
+        self._keys = None
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        if self.by_edge:
+            hits = tuple(g.index for g in self.groups if key in g.edge_set)
+        else:
+            hits = tuple(g.index for g in self.groups if g.at_source.get(key) is not None)
+        return hits if hits else default
+
+    def all_keys(self) -> list[int]:
+        parts = [np.asarray(list(g.edge_set if self.by_edge else g.at_source), dtype=np.int64)
+                 for g in self.groups]
+        return list(np.unique(np.concatenate(parts)).tolist()) if parts else []
 
 
 class _PairIndex(Mapping[tuple[int, int], int]):
