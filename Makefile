@@ -42,6 +42,12 @@ browser:
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 	fi
 
+# Seeded mutation fuzzing of every input format through the CLI (tests/fuzzing.py);
+# failing inputs are kept under tests/data/fuzz/ and rerun by make test.
+N ?= 2000
+fuzz: $(STAMP)
+	$(BIN)/python tests/fuzzing.py --cases $(N)
+
 lint: $(STAMP)
 	$(BIN)/ruff check hrli compiler solver runtime grammars domains envs tests bench
 	$(BIN)/python tools/typecheck.py

@@ -220,13 +220,13 @@ def check_hoa_text(text: str, path: str) -> None:
         elif kind == "int":
             if section == "header":
                 if expect == "States:" and claim is None:
-                    claim = (int(token), m.start())
+                    claim = (_number(token), m.start())
                 elif expect == "AP:" and ap_claim is None:
-                    ap_claim = (int(token), m.start())
+                    ap_claim = (_number(token), m.start())
                 elif expect == "Start:":
-                    numbers.append((int(token), m.start()))
+                    numbers.append((_number(token), m.start()))
             else:
-                numbers.append((int(token), m.start()))
+                numbers.append((_number(token), m.start()))
         elif kind == "str":
             if len(token) < 2 or not token.endswith('"'):
                 raise fail("unterminated string", m.start())
@@ -255,6 +255,12 @@ def check_hoa_text(text: str, path: str) -> None:
                 "(numbered from 0, each with a 'State:' section)",
                 offset,
             )
+
+
+def _number(token: str) -> int:
+    """A state or proposition count; beyond 18 digits only "too large" matters
+    (and ``int`` refuses more than 4,300 digits)."""
+    return int(token) if len(token) <= 18 else 10**18
 
 
 def _skip_comment(text: str, start: int) -> int:

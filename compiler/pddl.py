@@ -594,7 +594,33 @@ def _source_line(text: str, line: int) -> str | None:
     return lines[line - 1] if line <= len(lines) else None
 
 
+#: Longest name (or number) a PDDL file may use.  The templates file of
+#: format version 1 repeats names on every edge (the action and its
+#: arguments) and in every state (its atoms), so its size is a name's length
+#: times the size of the game: a 100 KB object name made a 1.3 GB file of a
+#: small game.  No planning benchmark comes near this limit (IPC names are
+#: under 50 characters).
+MAX_NAME_LENGTH = 256
+_LONG_TOKEN = re.compile(r"[^\s();]{" + str(MAX_NAME_LENGTH + 1) + ",}")
+
+
+def _check_token_lengths(text: str, file: str) -> None:
+    for m in _LONG_TOKEN.finditer(text):
+        line_start = text.rfind("\n", 0, m.start()) + 1
+        if ";" in text[line_start : m.start()]:
+            continue  # inside a comment
+        line = text.count("\n", 0, m.start()) + 1
+        raise PDDLSyntaxError(
+            f"a name of {len(m.group()):,} characters; hrli's limit is {MAX_NAME_LENGTH}",
+            SourcePos(file, line, m.start() - line_start + 1),
+            source_line=_source_line(text, line),
+            hint="names are repeated on every edge and state of the templates file; "
+            "use a shorter name",
+        )
+
+
 def _parse(text: str, file: str, start: str) -> Any:
+    _check_token_lengths(text, file)
     lark, builder = _parser()
     with _LOCK:  # the embedded transformer carries the file name of this parse
         builder.file, builder.text = file, text

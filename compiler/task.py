@@ -289,6 +289,13 @@ class _Builder(Transformer[Token, list[_Statement]]):
         if right.type == "INT":
             if isinstance(left, _PendingCount):
                 self._stray_comparison(left)
+            if len(str(right).lstrip("0")) > 18:
+                # A count is compared with at most the number of objects.
+                self._fail(
+                    f"the bound {_clip(str(right))} of a count is too large "
+                    "(at most 18 digits)",
+                    self._p(right),
+                )
             return _PendingCount(left, op_s, int(right), self._p(op))
         # `x = y` / `x != y`: both sides must be plain names (variables or objects).
         if not isinstance(left, TAtom) or left.args:
@@ -511,3 +518,6 @@ def load_task(path: str, domain: Domain, problem: Problem) -> Task:
 
         raise nesting_error(text, path, "task", "#", TaskError) from None
 
+
+def _clip(text: str) -> str:
+    return text if len(text) <= 30 else f"{text[:20]}... ({len(text):,} digits)"

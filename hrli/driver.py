@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hrli import progress as progress_display
-from hrli.errors import HrliError
+from hrli.errors import HrliError, SourceError, SourcePos
 
 
 class Timer:
@@ -165,18 +165,31 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     task: str | None = None
     for p in paths:
         text = read_source(p, "input file")
-        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
+        content = _COMMENTS.sub("", text)
+        if not content.strip():
+            raise SourceError("the file holds nothing but comments", SourcePos(p, 1, 1))
+        if _first_token(text) == "(" or _DEFINE.search(content):
             pddl.append(p)
         elif task is None:
             task = p
         else:
-            raise HrliError(f"two task files given: {task} and {p}")
+            raise SourceError(
+                f"two task files given: {task} and this one",
+                SourcePos(p, 1, 1),
+                hint="a PDDL domain or problem starts with '(define'; if one of the two is "
+                "PDDL, its beginning is damaged",
+            )
     if not pddl:
         raise HrliError(
             "no PDDL file given (expected a domain and a problem, or one file with both)"
         )
     if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
+        raise SourceError(
+            f"too many PDDL files: {', '.join(pddl[:2])} and this one",
+            SourcePos(pddl[2], 1, 1),
+            hint="give a domain and a problem (or one file with both) and the task file; "
+            "a task file does not start with '('",
+        )
     return pddl, task
 
 

@@ -93,6 +93,8 @@ def parse_json(text: str, path: str, error: type[HrliError] | None = None) -> ob
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise cls(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from None
+    except ValueError as exc:  # an integer of more than 4,300 digits
+        raise cls(f"{path}: not valid JSON for hrli: {exc}") from None
 
 
 class HrliError(Exception):
@@ -154,13 +156,13 @@ class SourceError(HrliError):
 
     def render(self) -> str:
         where = f"{self.pos}: " if self.pos is not None else ""
-        out = [f"{where}{self.kind}: {self.message}"]
+        out = [f"{where}{self.kind}: {_shorten_words(self.message)}"]
         if self.pos is not None and self.source_line is not None:
             text, caret = _excerpt(self.source_line.rstrip("\n").expandtabs(1), self.pos.column)
             out.append(f"  {text}")
             out.append("  " + " " * caret + "^")
         if self.hint:
-            out.append(f"  hint: {self.hint}")
+            out.append(f"  hint: {_shorten_words(self.hint)}")
         return "\n".join(out)
 
 
@@ -179,6 +181,14 @@ def _excerpt(text: str, column: int) -> tuple[str, int]:
     prefix = "..." if start else ""
     suffix = "..." if start + _EXCERPT < len(text) else ""
     return prefix + window + suffix, caret - start + len(prefix)
+
+
+_LONG_WORD = re.compile(r"\S{121,}")
+
+
+def _shorten_words(text: str) -> str:
+    """A message quoting a 100 KB name shows its start and its length only."""
+    return _LONG_WORD.sub(lambda m: f"{m.group()[:60]}...({len(m.group()):,} characters)", text)
 
 
 def _read_line(path: str, line: int) -> str | None:

@@ -288,6 +288,8 @@ def read_log(
             raise HrliError(f"{p}:{number}:{exc.colno}: not a JSON line: {exc.msg}") from None
         except RecursionError:
             raise HrliError(f"{p}:{number}: JSON nested too deeply") from None
+        except ValueError as exc:  # an integer of more than 4,300 digits
+            raise HrliError(f"{p}:{number}: not a JSON line: {exc}") from None
         if not isinstance(doc, dict) or doc.get("kind") not in ("run", "step"):
             raise HrliError(f"{p}:{number}: not an hrli event (no \"kind\": run|step)")
         if header is None:

@@ -270,16 +270,27 @@ class _Checker:
         # Fast path (``type(x) is int`` also rules out bools); the loop below
         # only runs to name the first offending entry.
         if null:
-            if all(type(x) is int or x is None for x in value):
+            if all((type(x) is int and _I64_MIN <= x <= _I64_MAX) or x is None for x in value):
                 return value
-        elif all(type(x) is int for x in value):
+        elif all(type(x) is int and _I64_MIN <= x <= _I64_MAX for x in value):
             return value
         for i, x in enumerate(value):
             if x is None and null:
                 continue
             if not isinstance(x, int) or isinstance(x, bool):
-                raise self.fail(f"`{ctx}{key}[{i}]` must be an integer, not {x!r}")
+                raise self.fail(f"`{ctx}{key}[{i}]` must be an integer, not {_short(x)}")
+            if not _I64_MIN <= x <= _I64_MAX:
+                raise self.fail(f"`{ctx}{key}[{i}]` is beyond the 64-bit integers: {_short(x)}")
         return value
+
+
+#: Every integer of a templates file is stored in int64 arrays.
+_I64_MIN, _I64_MAX = -(1 << 63), (1 << 63) - 1
+
+
+def _short(value: Any) -> str:
+    text = repr(value) if not isinstance(value, int) else str(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text):,} characters)"
 
 
 def _build(doc: Any, path: str | None) -> Templates:

@@ -129,6 +129,10 @@ class _Reader:
         for i, x in enumerate(value):
             if type(x) is not int:
                 raise self.fail(f"{where}[{i}]", f"expected an integer, found {_kind(x)}")
+            if not -(1 << 63) <= x < 1 << 63:
+                raise self.fail(
+                    f"{where}[{i}]", f"an integer of {len(str(x)):,} digits, beyond 64 bits"
+                )
         return np.asarray(value, dtype=np.int64).reshape(-1)
 
     def column(self, table: dict[str, Any], key: str, where: str, length: int | None) -> list[Any]:

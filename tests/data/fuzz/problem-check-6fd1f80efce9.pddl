@@ -1,0 +1,1 @@
+; 3x33x3 paper's The 
