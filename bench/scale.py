@@ -220,7 +220,10 @@ class Side:
             s["peak_mb"] = max(s["peak_mb"], r["peak_mb"])
             s["above_mb"] = max(s["above_mb"], r["peak_mb"] - r["start_mb"])
         stats = json.loads(res["stdout"].strip().splitlines()[-1])
-        return {"wall": res["wall"], "peak_mb": res["peak_mb"], "stages": stages,
+        # Resetting the peak counter per stage also resets the one wait4
+        # reports, so the command's peak is the largest stage peak.
+        peak = max([res["peak_mb"], *(s["peak_mb"] for s in stages.values())])
+        return {"wall": res["wall"], "peak_mb": peak, "stages": stages,
                 "stats": stats, "bytes": Path(out).stat().st_size}
 
     def verify(self, path: str) -> dict[str, Any]:

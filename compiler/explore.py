@@ -39,6 +39,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -458,6 +459,10 @@ def _explore(
     visited.add(_hash(init, multiplier), np.zeros(1, dtype=np.int64))
     targets: list[IntArray] = []
     actions: list[npt.NDArray[np.int32]] = []
+    # Integer widths by size: a state id fits 32 bits below 2^31 states, an
+    # action id 16 bits below 2^15 actions (4 + 2 bytes per edge, not 8 + 4).
+    state_type: Any = np.int32 if max_states < 2**31 - 2 else np.int64
+    action_type: Any = np.int16 if c.n_actions + 2 < 2**15 else np.int32
     degrees: list[IntArray] = []
     n_edges = 0
     dead_ends = 0
@@ -507,8 +512,8 @@ def _explore(
                     src, act, succ = src[order], act[order], succ[order]
                     degree[stuck] = 1
             ids = _number(succ, store, visited, multiplier)
-            targets.append(ids)
-            actions.append(act.astype(np.int32))
+            targets.append(ids.astype(state_type))
+            actions.append(act.astype(action_type))
             degrees.append(degree)
             n_edges += len(ids)
             head = end
@@ -547,8 +552,8 @@ def _explore(
     return ExplorationResult(
         bits=store.rows[:n].copy(),
         offsets=offsets,
-        targets=np.concatenate(targets) if targets else np.empty(0, dtype=np.int64),
-        edge_action=np.concatenate(actions) if actions else np.empty(0, dtype=np.int32),
+        targets=np.concatenate(targets) if targets else np.empty(0, dtype=state_type),
+        edge_action=np.concatenate(actions) if actions else np.empty(0, dtype=action_type),
         dead_ends=dead_ends,
         lose=lose,
         seconds=seconds,

@@ -173,8 +173,9 @@ class BinaryDomain:
     state_atoms: np.ndarray
     state_owner: np.ndarray
     state_label: np.ndarray
-    vertex_state: np.ndarray
-    vertex_automaton_state: np.ndarray
+    #: None when vertex ``v`` is state ``v`` with the automaton's initial state
+    vertex_state: np.ndarray | None
+    vertex_automaton_state: np.ndarray | None
     actions: tuple[str, ...]
     edge_action: np.ndarray
 
@@ -233,8 +234,12 @@ def templates_arrays(
     if objective == "human":
         owner = 1 - owner
     priority = np.asarray(game.priority)
-    arrays: list[tuple[str, Any, str]] = [
-        ("vertices.id", ids, signed(int(ids.min()) if n else 0, int(ids.max()) if n else 0)),
+    arrays: list[tuple[str, Any, str]] = []
+    if game.ids is not None:  # absent: the ids are the positions 0 … n-1
+        arrays.append(
+            ("vertices.id", ids, signed(int(ids.min()) if n else 0, int(ids.max()) if n else 0))
+        )
+    arrays += [
         ("vertices.owner", owner, "<u1"),
         ("vertices.priority", priority, unsigned(int(priority.max()) if n else 0)),
         ("edges.offsets", game.offsets, unsigned(m)),
@@ -290,10 +295,14 @@ def templates_arrays(
     if domain is not None:
         n_states = len(domain.state_owner)
         n_q = automaton.n_states if automaton is not None else 1
+        if domain.vertex_state is not None and domain.vertex_automaton_state is not None:
+            # Absent: vertex v is (state v, the automaton's initial state).
+            arrays += [
+                ("vertices.state", domain.vertex_state, unsigned(max(n_states - 1, 0))),
+                ("vertices.automaton_state", domain.vertex_automaton_state,
+                 unsigned(max(n_q - 1, 0))),
+            ]
         arrays += [
-            ("vertices.state", domain.vertex_state, unsigned(max(n_states - 1, 0))),
-            ("vertices.automaton_state", domain.vertex_automaton_state,
-             unsigned(max(n_q - 1, 0))),
             ("edges.action", domain.edge_action, unsigned(max(len(domain.actions) - 1, 0))),
             ("states.atoms", domain.state_atoms, "<u1"),
             ("states.owner", domain.state_owner, "<u1"),

@@ -63,6 +63,8 @@ class Product:
     _automaton_state: IntArray | None
     _domain_edge: IntArray | None
     identity: bool = False
+    #: the automaton state of every vertex when ``identity`` holds
+    automaton_initial: int = 0
 
     @property
     def state(self) -> IntArray:
@@ -73,7 +75,7 @@ class Product:
     @property
     def automaton_state(self) -> IntArray:
         if self._automaton_state is None:
-            return np.zeros(self.game.n, dtype=np.int64)
+            return np.full(self.game.n, self.automaton_initial, dtype=np.int64)
         return self._automaton_state
 
     @property
@@ -204,4 +206,4 @@ def _relabel(
         stuck = np.asarray(lose, dtype=bool)
         priority = np.where(stuck, np.where(owner == ROBOT, 1, 0), priority)
     game = ParityGame(owner, priority, graph.offsets, graph.targets, 0)
-    return Product(game, None, None, None, identity=True)
+    return Product(game, None, None, None, identity=True, automaton_initial=q0)

@@ -183,8 +183,8 @@ def binary_domain(graph: Any, product: Any) -> Any:
         state_atoms=packed,
         state_owner=np.asarray(graph.owner),
         state_label=label,
-        vertex_state=product.state,
-        vertex_automaton_state=product.automaton_state,
+        vertex_state=None if product.identity else product.state,
+        vertex_automaton_state=None if product.identity else product.automaton_state,
         actions=tuple(graph.actions),
         edge_action=edge_action,
     )

@@ -892,9 +892,12 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
             bad = int(np.flatnonzero((a < 0) | (a >= limit))[0])
             raise ck.fail(f"`{name}[{bad}]` = {int(a[bad])} is out of range (0 … {limit - 1})")
 
-    ids = arr("vertices.id")
-    n = len(ids)
-    owner = arr("vertices.owner", n)
+    owner = arr("vertices.owner")
+    n = len(owner)
+    # Absent ids are the positions themselves (a compiled game).
+    ids = arr("vertices.id", n, optional=True)
+    if ids is None:
+        ids = np.arange(n, dtype=np.int64)
     if len(owner) and int(owner.max()) > 1:
         raise ck.fail("`vertices.owner` entries must be 0 (robot) or 1 (human)")
     priority = arr("vertices.priority", n)
@@ -982,10 +985,16 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
         if packed is None or packed.shape != (n_states, (len(atoms) + 7) // 8):
             raise ck.fail("array `states.atoms` must have one row of atom bits per state")
         state_atoms = _AtomRows(tuple(atoms), packed)
-        vstate = arr("vertices.state", n)
-        bounded("vertices.state", vstate, n_states)
-        vaut = arr("vertices.automaton_state", n)
-        bounded("vertices.automaton_state", vaut, max(n_q, 1))
+        if "vertices.state" in arrays:
+            vstate = arr("vertices.state", n)
+            bounded("vertices.state", vstate, n_states)
+            vaut = arr("vertices.automaton_state", n)
+            bounded("vertices.automaton_state", vaut, max(n_q, 1))
+        elif n == n_states:  # absent: vertex v is (state v, the initial automaton state)
+            vstate = np.arange(n, dtype=np.int64)
+            vaut = np.full(n, aut_init or 0, dtype=np.int64)
+        else:
+            raise ck.fail("array `vertices.state` is missing (the game is not the state graph)")
         if n and bool(np.any(state_owner[vstate] != owner)):
             v = int(np.flatnonzero(state_owner[vstate] != owner)[0])
             raise ck.fail(f"vertex {int(ids[v])} and its state {int(vstate[v])} disagree on "

@@ -414,9 +414,10 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
         bits = column(name, (count + 7) // 8).astype(np.uint8)
         return np.flatnonzero(np.unpackbits(bits, count=count, bitorder="little"))
 
-    ids = column("vertices.id")
-    n = len(ids)
-    owner = column("vertices.owner", n)
+    owner = column("vertices.owner")
+    n = len(owner)
+    # Absent ids are the positions themselves (a compiled game).
+    ids = column("vertices.id", n) if "vertices.id" in arrays else np.arange(n, dtype=np.int64)
     if len(owner) and int(owner.max()) > 1:
         raise r.fail("vertices.owner", "owner must be 0 (robot) or 1 (human)")
     priority = column("vertices.priority", n)
@@ -466,8 +467,16 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
         codes = in_range("edges.action", column("edges.action", m), len(table))
         action = _Decoded(m, lambda e: table[int(codes[e])])
         n_states = len(arrays["states.owner"])
-        state_col = in_range("vertices.state", column("vertices.state", n), n_states)
-        aut_col = column("vertices.automaton_state", n)
+        if "vertices.state" in arrays:
+            state_col = in_range("vertices.state", column("vertices.state", n), n_states)
+            aut_col = column("vertices.automaton_state", n)
+        elif n == n_states:  # absent: vertex v is (state v, the initial automaton state)
+            aut = header.get("automaton")
+            initial = aut.get("initial", 0) if isinstance(aut, dict) else 0
+            state_col = np.arange(n, dtype=np.int64)
+            aut_col = np.full(n, initial if type(initial) is int else 0, dtype=np.int64)
+        else:
+            raise r.fail("vertices.state", "missing array (the game is not the state graph)")
         state = _Decoded(n, lambda v: int(state_col[v]))
         automaton_state = _Decoded(n, lambda v: int(aut_col[v]))
         packed = arrays.get("states.atoms")
