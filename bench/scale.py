@@ -78,7 +78,7 @@ import hrli.driver as driver
 _last = {"start_mb": _status("VmRSS"), "t": time.perf_counter()}
 
 @contextmanager
-def stage(self, name):
+def stage(self, name, *args, **kwargs):
     start_mb = _status("VmRSS")
     _reset_peak()
     t = time.perf_counter()

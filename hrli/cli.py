@@ -81,6 +81,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="stop exploring after N states (default: 5,000,000)",
     )
     p.add_argument(
+        "--max-memory",
+        type=float,
+        metavar="GIB",
+        help="memory the explicit stages may use, checked against each stage's estimate "
+        "before it starts (default: the memory available now)",
+    )
+    p.add_argument(
         "--ltl-timeout",
         type=_positive_seconds,
         default=60.0,
@@ -425,6 +432,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         ltl_timeout=args.ltl_timeout,
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
+        max_memory=args.max_memory,
     )
     if getattr(result, "backend", "explicit") == "symbolic":
         return _symbolic_summary(args, result, stem, task_path)

@@ -282,6 +282,7 @@ def compile_files(
     on_warning: Callable[[Any], None] | None = None,
     backend: str = "explicit",
     variable_order: str = "object",
+    max_memory: float | None = None,
 ) -> Any:
     """Compile PDDL + task files into the template pair.
 
@@ -294,6 +295,9 @@ def compile_files(
     :class:`hrli.symbolic_result.SymbolicCompileResult`; ``variable_order``
     is its BDD order heuristic) or ``"auto"`` (symbolic when the explicit
     engine's memory estimate exceeds the memory available; docs/symbolic.md).
+    ``max_memory`` (GiB, default the memory available now) is what the
+    explicit stages' estimates (:mod:`hrli.compiler.budget`) are checked
+    against before each starts.
     """
     from hrli.compiler.automaton import Translator, check_timeout
     from hrli.compiler.ground import build_state_graph
@@ -334,10 +338,11 @@ def compile_files(
             with timer.stage("automaton"):
                 automaton = pending.result()
         else:
+            available = memory_limit(max_memory)
             with timer.stage("ground", display=False):
-                graph = build_state_graph(
-                    domain, problem, task, dead_end=dead_end, max_states=max_states,
-                    progress=progress,
+                graph = _ground_within(
+                    build_state_graph, available, domain, problem, task, dead_end=dead_end,
+                    max_states=max_states, progress=progress,
                 )
             with timer.stage("automaton"):
                 automaton = pending.result()
@@ -346,6 +351,10 @@ def compile_files(
             domain, problem, task, automaton, objective=objective, dead_end=dead_end,
             source=source, timer=timer, order=variable_order, symbolic_domain=symbolic_domain,
         )
+    from hrli.compiler import budget
+
+    budget.check("product" if automaton.n_states == 1 else "product-copy",
+                 graph.n_states, graph.n_edges, available)
     with timer.stage("product"):
         product = build_product(graph, automaton, getattr(graph, "lose", None))
         game = product.game
@@ -360,6 +369,7 @@ def compile_files(
                 game.targets,
                 game.initial,
             )
+    budget.check("solve", game.n, game.m, available)
     with timer.stage("solve"):
         pair = synthesize(game)
     return CompileResult(
@@ -375,6 +385,36 @@ def compile_files(
         source,
         timer.seconds,
     )
+
+
+def memory_limit(max_memory: float | None) -> int:
+    """Bytes the explicit stages may use: ``max_memory`` GiB, else what is available now."""
+    if max_memory is not None:
+        if max_memory <= 0:
+            raise HrliError("--max-memory must be a positive number of GiB")
+        return int(max_memory * 2**30)
+    from hrli.symbolic_result import available_memory
+
+    return available_memory()
+
+
+def _ground_within(build: Callable[..., Any], available: int, *args: Any, max_states: int,
+                   **kwargs: Any) -> Any:
+    """Ground with the state limit lowered to what the later stages can hold."""
+    from hrli.compiler import budget
+    from hrli.errors import LimitExceeded
+
+    cap = budget.state_limit(max_states, available)
+    try:
+        return build(*args, max_states=cap, **kwargs)
+    except LimitExceeded as exc:
+        if cap >= max_states:
+            raise
+        raise LimitExceeded(
+            f"stopped exploring at {cap:,} states: the later stages would not fit in the "
+            f"{available / 2**30:.2f} GiB available (about {budget.per_state():,.0f} bytes "
+            f"per state); raise --max-memory, or free memory ({exc})"
+        ) from None
 
 
 def compile_symbolic(

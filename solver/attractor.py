@@ -68,13 +68,20 @@ class Arena:
         self.offsets = np.asarray(game.offsets, dtype=np.int64)
         self.targets = np.asarray(game.targets, dtype=index)
         self.source = np.repeat(np.arange(self.n, dtype=index), np.diff(self.offsets))
-        counts = np.bincount(self.targets, minlength=self.n)
-        self.in_offsets = np.zeros(self.n + 1, dtype=np.int64)
-        np.cumsum(counts, out=self.in_offsets[1:])
-        del counts
-        order = np.argsort(self.targets, kind="stable")
-        self.in_sources = self.source[order]
-        del order
+        # The reverse CSR is the transpose: SciPy's compressed-column
+        # conversion is a counting sort in C, O(n + m) and stable (sources
+        # ascending within each target), where an argsort is O(m log m).
+        from scipy.sparse import csr_matrix
+
+        forward = csr_matrix(
+            (np.ones(self.m, dtype=np.int8), self.targets, self.offsets.astype(index)),
+            shape=(self.n, self.n),
+        )
+        reverse = forward.tocsc()
+        del forward
+        self.in_offsets = reverse.indptr.astype(np.int64)
+        self.in_sources = reverse.indices.astype(index, copy=False)
+        del reverse
         self.is_robot = self.owner == ROBOT
         self.is_human = self.owner == HUMAN
         self._stamp = np.zeros(self.n, dtype=np.int64)
