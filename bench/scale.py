@@ -123,7 +123,8 @@ print(spot.solve_game(game))
 """
 
 
-def run(cmd: Sequence[str], env: dict[str, str], cwd: str | None = None) -> dict[str, Any]:
+def run(cmd: Sequence[str], env: dict[str, str], cwd: str | None = None,
+        memory: int | None = None) -> dict[str, Any]:
     """Run ``cmd`` to completion; wall seconds, peak RSS (MB), exit code, output.
 
     The child runs outside the source tree (``python -c`` puts its working
@@ -131,8 +132,14 @@ def run(cmd: Sequence[str], env: dict[str, str], cwd: str | None = None) -> dict
     """
     cwd = cwd or tempfile.gettempdir()
     start = time.perf_counter()
+    def cap() -> None:  # the machine is shared: a child beyond ``memory`` fails instead
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+
     proc = subprocess.Popen(
-        list(cmd), stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=cwd, text=True
+        list(cmd), stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=cwd, text=True,
+        preexec_fn=cap if memory else None,
     )
     # communicate() reaps the child itself; wait4 first, reading the pipes in a thread.
     import threading
@@ -172,7 +179,7 @@ class Side:
             self.env["PYTHONPATH"] = pythonpath
 
     @staticmethod
-    def unpack(rev: str, into: Path) -> Side:
+    def unpack(rev: str, into: Path, name: str | None = None) -> Side:
         src = into / "src"
         src.mkdir(parents=True)
         archive = subprocess.run(
@@ -190,7 +197,7 @@ class Side:
         # Compile the baseline's .pyc files now, as an installation would have them.
         subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=False,
                        capture_output=True)
-        side = Side(f"base {rev}", str(shim.parent))
+        side = Side(name or f"base {rev}", str(shim.parent))
         probe = subprocess.run(
             [sys.executable, "-c", "import hrli.driver; print(hrli.driver.__file__)"],
             capture_output=True, text=True, env=side.env, check=True, cwd=str(into),
@@ -226,9 +233,11 @@ class Side:
         return {"wall": res["wall"], "peak_mb": peak, "stages": stages,
                 "stats": stats, "bytes": Path(out).stat().st_size}
 
-    def verify(self, path: str) -> dict[str, Any]:
-        res = run([sys.executable, "-m", "hrli", "verify", path], self.env)
+    def verify(self, path: str, memory: int | None = None) -> dict[str, Any]:
+        res = run([sys.executable, "-m", "hrli", "verify", path], self.env, memory=memory)
         if res["code"] not in (0, 1):
+            if memory and ("MemoryError" in res["stderr"] or "memory" in res["stderr"].lower()):
+                return {"wall": res["wall"], "peak_mb": res["peak_mb"], "ok": None}
             raise SystemExit(f"{self.name}: verify failed:\n{res['stderr'][-2000:]}")
         return {"wall": res["wall"], "peak_mb": res["peak_mb"], "ok": res["code"] == 0}
 
@@ -286,7 +295,8 @@ def row(label: str, new: dict[str, Any], old: dict[str, Any] | None) -> None:
     print(text)
 
 
-def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int) -> None:
+def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int,
+              memory: int | None = None) -> None:
     files = write_gridworld(n, tmp / f"grid{n}")
     results: dict[str, dict[str, Any]] = {}
     outs: dict[str, str] = {}
@@ -304,7 +314,7 @@ def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int)
             # The baseline's JSON verifier needs more than 12 GB here.
             results[key]["verify"] = results[key]["load"] = None
         else:
-            results[key]["verify"] = side.verify(outs[key])
+            results[key]["verify"] = side.verify(outs[key], memory)
             results[key]["load"] = side.load(outs[key])
         os.unlink(outs[key])
     skipped = " (baseline skipped beyond --verify-limit edges)" if old and not old["verify"] else ""
@@ -312,7 +322,10 @@ def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int)
     row("runtime load", new["load"], old["load"] if old else None)
     if skipped:
         print("  " + skipped.strip())
-    if not new["verify"]["ok"]:
+    if new["verify"]["ok"] is None:
+        print(f"  hrli verify stopped: it needs more than the {memory / 2**30:.0f} GiB cap "
+              "(--verify-memory)")
+    elif not new["verify"]["ok"]:
         print("  VERIFY FAILED on the new templates")
 
 
@@ -363,10 +376,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", default="grid3,grid4,grid5,rand700k,gridworld,overcooked")
     ap.add_argument("--baseline", default=BASELINE, help="commit to compare with")
     ap.add_argument("--no-baseline", action="store_true")
+    ap.add_argument("--new", metavar="REV",
+                    help="measure this commit instead of the working tree (unpacked like the "
+                    "baseline, so the tree may change while the bench runs)")
     ap.add_argument("--no-spot", action="store_true")
     ap.add_argument("--format", choices=("bin", "json"), default="bin",
                     help="templates encoding of this tree's grid compiles (default bin)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--verify-memory", type=float, default=6.0, metavar="GIB",
+                    help="address-space cap of each `hrli verify` child (default 6)")
     ap.add_argument("--verify-limit", type=int, default=5_000_000,
                     help="verify and load the baseline's files only up to this many edges "
                     "(its JSON verifier needs over 12 GB on the 5x5 grid)")
@@ -376,14 +394,15 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="hrli-scale-") as tmp_name:
         tmp = Path(tmp_name)
-        sides = [Side("new", None)]
+        sides = [Side.unpack(args.new, tmp / "new", "new") if args.new else Side("new", None)]
         if not args.no_baseline:
             sides.append(Side.unpack(args.baseline, tmp / "baseline"))
-        print(f"new: {ROOT} (this tree); baseline: "
+        print(f"new: {args.new or str(ROOT) + ' (this tree)'}; baseline: "
               f"{'none' if args.no_baseline else args.baseline}; {os.cpu_count()} cores")
         for case in args.cases.split(","):
             if case.startswith("grid") and case[4:].isdigit():
-                grid_case(int(case[4:]), sides, tmp, args.format, args.verify_limit)
+                grid_case(int(case[4:]), sides, tmp, args.format, args.verify_limit,
+                          int(args.verify_memory * 2**30))
             elif case.startswith("rand") and case.endswith("k"):
                 random_game_case(int(case[4:-1]) * 1000, sides, tmp, not args.no_spot)
             elif case in ("gridworld", "overcooked"):
