@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hrli-installed
 
-.PHONY: demo test lint bench clean browser
+.PHONY: demo test lint bench clean browser docs
 
 # The ROS wheels pull in lark-parser 0.12 (for message generation, which works with
 # lark 1.x too); it installs into the same `lark` package as lark 1.x, overwrites it
@@ -40,10 +40,14 @@ lint: $(STAMP)
 	$(BIN)/ruff check hrli compiler solver runtime grammars domains envs tests bench
 	$(BIN)/python tools/typecheck.py
 
+# The HTML API reference (pdoc) into build/api/, which is not committed.
+docs: $(STAMP)
+	$(BIN)/python tools/apidocs.py
+
 bench: $(STAMP)
 	$(BIN)/python bench/parse.py
 	$(BIN)/python bench/ground.py
 	$(BIN)/python bench/solve.py
 
 clean:
-	rm -rf $(VENV) .mypy_cache .pytest_cache .typecheck
+	rm -rf $(VENV) .mypy_cache .pytest_cache .typecheck build/api

@@ -74,6 +74,7 @@ class ParityAutomaton:
 
     @property
     def n_states(self) -> int:
+        """Number of automaton states (rows of ``delta``)."""
         return int(self.delta.shape[0])
 
 
@@ -255,6 +256,8 @@ class PendingTranslation:
         )
 
     def result(self) -> ParityAutomaton:
+        """Wait for Spot and decode its automaton; a timeout or a failure raises :class:`HrliError`.
+        """
         process = self.process
         # The child enforces the limit itself (SIGALRM from when it read the
         # formula); the parent only guards against a child that cannot run,

@@ -190,6 +190,9 @@ class Compiled:
         row[bit >> 6] |= U64(1 << (bit & 63))
 
     def depends_on_derived(self, node: int) -> bool:
+        """Whether formula node ``node`` reads a derived atom (such nodes are not cached during the
+        fixpoint).
+        """
         found = self._depends.get(node)
         if found is None:
             kind = self.formulas.kind[node]
@@ -216,6 +219,7 @@ class BatchEval:
         self._fixpoint = False
 
     def bit(self, b: int) -> BoolArray:
+        """Column of state bit ``b`` over the batch, as booleans (cached)."""
         col = self.cols.get(b)
         if col is None:
             col = ((self.x[:, b >> 6] >> U64(b & 63)) & U64(1)).astype(bool)
@@ -243,6 +247,9 @@ class BatchEval:
         return self.derived
 
     def value(self, node: int) -> BoolArray:
+        """Value of formula node ``node`` on every state of the batch (cached unless it reads
+        derived atoms mid-fixpoint).
+        """
         cached = self.cache.get(node)
         if cached is not None:
             return cached

@@ -40,6 +40,7 @@ class AtomTable:
         self.atoms: list[tuple[str, tuple[str, ...]]] = []
 
     def intern(self, predicate: str, args: tuple[str, ...]) -> int:
+        """The id of ground atom ``(predicate args…)``, allocating the next id on first sight."""
         key = (predicate, args)
         found = self.ids.get(key)
         if found is None:
@@ -73,12 +74,19 @@ class FormulaTable:
         return found
 
     def lit(self, atom: int, negated: bool = False) -> int:
+        """The node of the literal ``atom`` (negated when ``negated``)."""
         return self._node(LIT, (atom, int(negated)))
 
     def conj(self, parts: Iterable[int]) -> int:
+        """The hash-consed conjunction of ``parts`` (simplified: ``false`` absorbs, ``true`` drops
+        out).
+        """
         return self._junction(AND, parts)
 
     def disj(self, parts: Iterable[int]) -> int:
+        """The hash-consed disjunction of ``parts`` (simplified: ``true`` absorbs, ``false`` drops
+        out).
+        """
         return self._junction(OR, parts)
 
     def _junction(self, kind: str, parts: Iterable[int]) -> int:
@@ -220,6 +228,9 @@ class Instantiator:
         return tuple(sorted(merged))
 
     def ground(self, f: NF, env: Mapping[str, str]) -> int:
+        """The ground formula node of ``f`` under ``env`` (its free variables bound to objects),
+        memoised.
+        """
         free = self._free.get(id(f))
         if free is None:
             free = tuple(sorted(free_variables(f)))

@@ -81,6 +81,9 @@ class LabelCompiler:
 
     def compile(self, f: m.TFormula, env: Mapping[str, str] | None = None,
                 depth: int = 0) -> LExpr:
+        """Compile the state formula ``f`` (under the variable binding ``env``) into a label
+        expression over state bits.
+        """
         env = env or {}
         if depth > 200:
             raise TaskError("definitions nest too deeply (a definition uses itself?)",

@@ -92,24 +92,28 @@ class Equals:
 
 @dataclass(frozen=True, slots=True)
 class Not:
+    """``(not φ)``."""
     arg: Formula
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class And:
+    """``(and φ1 … φn)``; ``And(())`` is true."""
     args: tuple[Formula, ...]
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class Or:
+    """``(or φ1 … φn)``; ``Or(())`` is false."""
     args: tuple[Formula, ...]
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class Imply:
+    """``(imply φ ψ)``."""
     left: Formula
     right: Formula
     pos: SourcePos = _pos()
@@ -117,6 +121,7 @@ class Imply:
 
 @dataclass(frozen=True, slots=True)
 class Exists:
+    """``(exists (?x - t …) φ)``."""
     params: tuple[TypedName, ...]
     body: Formula
     pos: SourcePos = _pos()
@@ -124,6 +129,7 @@ class Exists:
 
 @dataclass(frozen=True, slots=True)
 class Forall:
+    """``(forall (?x - t …) φ)``."""
     params: tuple[TypedName, ...]
     body: Formula
     pos: SourcePos = _pos()
@@ -160,12 +166,14 @@ class FunctionTerm:
 
 @dataclass(frozen=True, slots=True)
 class Number:
+    """A numeric constant."""
     value: float
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class BinaryOp:
+    """A numeric expression ``(op left right)`` with ``op`` one of ``+ - * /``."""
     op: str  # + - * /
     left: NumericExpr
     right: NumericExpr
@@ -190,12 +198,14 @@ class Literal:
 
 @dataclass(frozen=True, slots=True)
 class AndEffect:
+    """``(and e1 … en)`` in an effect."""
     effects: tuple[Effect, ...]
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class ForallEffect:
+    """``(forall (?x - t …) e)``: the effect for every binding of the parameters."""
     params: tuple[TypedName, ...]
     effect: Effect
     pos: SourcePos = _pos()
@@ -203,6 +213,7 @@ class ForallEffect:
 
 @dataclass(frozen=True, slots=True)
 class WhenEffect:
+    """``(when φ e)``: the conditional effect ``e`` where ``φ`` holds before the action."""
     condition: Formula
     effect: Effect
     pos: SourcePos = _pos()
@@ -236,17 +247,20 @@ class TypeDecl:
 
 @dataclass(frozen=True, slots=True)
 class Predicate:
+    """A predicate declared in ``(:predicates …)`` with its typed parameters."""
     name: str
     params: tuple[TypedName, ...] = ()
     pos: SourcePos = _pos()
 
     @property
     def arity(self) -> int:
+        """Number of parameters."""
         return len(self.params)
 
 
 @dataclass(frozen=True, slots=True)
 class FunctionDecl:
+    """A numeric fluent declared in ``(:functions …)``."""
     name: str
     params: tuple[TypedName, ...] = ()
     type: str = "number"
@@ -281,6 +295,9 @@ class DerivedPredicate:
 
 @dataclass(frozen=True, slots=True)
 class Domain:
+    """A PDDL domain: requirements, types, constants, predicates, functions, actions and derived
+    predicates.
+    """
     name: str
     requirements: tuple[str, ...] = ()
     types: tuple[TypeDecl, ...] = ()
@@ -292,12 +309,14 @@ class Domain:
     pos: SourcePos = _pos()
 
     def predicate(self, name: str) -> Predicate | None:
+        """The predicate called ``name``, or ``None``."""
         for p in self.predicates:
             if p.name == name:
                 return p
         return None
 
     def action(self, name: str) -> Action | None:
+        """The action schema called ``name``, or ``None``."""
         for a in self.actions:
             if a.name == name:
                 return a
@@ -319,6 +338,9 @@ class NumericFact:
 
 @dataclass(frozen=True, slots=True)
 class Problem:
+    """A PDDL problem: objects, initial state (atoms and numeric facts), goal and metric; the
+    objectives of the game come from the task file, not from the goal.
+    """
     name: str
     domain_name: str
     requirements: tuple[str, ...] = ()
@@ -353,6 +375,7 @@ class OwnershipRule:
 
 @dataclass(frozen=True, slots=True)
 class Players:
+    """The ownership rules of the task's ``players`` lines, per player."""
     robot: tuple[OwnershipRule, ...]
     human: tuple[OwnershipRule, ...]
 
@@ -375,12 +398,14 @@ class TAtom:
 
 @dataclass(frozen=True, slots=True)
 class TConst:
+    """``true`` or ``false`` in a state formula."""
     value: bool
     pos: SourcePos = _pos()
 
 
 @dataclass(frozen=True, slots=True)
 class TNot:
+    """``!φ`` in a state formula."""
     arg: TFormula
     pos: SourcePos = _pos()
 
@@ -444,6 +469,7 @@ class LProp:
 
 @dataclass(frozen=True, slots=True)
 class LConst:
+    """``true`` or ``false`` in an LTL formula."""
     value: bool
     pos: SourcePos = _pos()
 
@@ -497,6 +523,7 @@ class Task:
     pos: SourcePos = _pos()
 
     def definition(self, name: str) -> Definition | None:
+        """The ``define`` called ``name``, or ``None``."""
         for d in self.definitions:
             if d.name == name:
                 return d

@@ -66,11 +66,13 @@ class NEq:
 
 @dataclass(frozen=True, slots=True)
 class NAnd:
+    """A conjunction in negation normal form."""
     parts: tuple[NF, ...]
 
 
 @dataclass(frozen=True, slots=True)
 class NOr:
+    """A disjunction in negation normal form."""
     parts: tuple[NF, ...]
 
 

@@ -98,8 +98,14 @@ def _entry(rule: OwnershipRule, i: int) -> str:
 
 
 def rules_overlap(a: OwnershipRule, b: OwnershipRule, arity: int) -> bool:
+    """Whether some ground action with ``arity`` arguments matches both rules (positions past a
+    ``...`` are ``_``).
+    """
     return all(_entry(a, i) == "_" or _entry(b, i) in ("_", _entry(a, i)) for i in range(arity))
 
 
 def common_instance(a: OwnershipRule, b: OwnershipRule, arity: int) -> tuple[str, ...]:
+    """The most specific pattern matched by both rules (their entries merged, ``_`` where both are
+    ``_``).
+    """
     return tuple(_entry(a, i) if _entry(a, i) != "_" else _entry(b, i) for i in range(arity))

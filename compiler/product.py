@@ -33,17 +33,28 @@ class GraphLike(Protocol):
     """What the product needs of a :class:`hrli.compiler.state_graph.StateGraph`."""
 
     @property
-    def owner(self) -> npt.NDArray[np.int8]: ...
+    def owner(self) -> npt.NDArray[np.int8]:
+        """The player to move in each state (0 robot, 1 human)."""
+
     @property
-    def offsets(self) -> IntArray: ...
+    def offsets(self) -> IntArray:
+        """CSR offsets of the out-edges of each state."""
+
     @property
-    def targets(self) -> IntArray: ...
+    def targets(self) -> IntArray:
+        """CSR targets: the state each edge leads to."""
+
     @property
-    def propositions(self) -> tuple[str, ...]: ...
+    def propositions(self) -> tuple[str, ...]:
+        """The task's proposition names, in label column order."""
+
     @property
-    def labels(self) -> npt.NDArray[np.bool_]: ...
+    def labels(self) -> npt.NDArray[np.bool_]:
+        """``labels[s, i]``: proposition ``i`` holds in state ``s`` (the label L(s))."""
+
     @property
-    def initial(self) -> int: ...
+    def initial(self) -> int:
+        """The initial state."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -49,6 +49,7 @@ class GroundEffect:
 
 @dataclass(frozen=True, slots=True)
 class GroundAction:
+    """One ground action: its PDDL name, schema and arguments, precondition node and effects."""
     name: str  # "(place-red c11)"
     schema: str
     args: tuple[str, ...]

@@ -29,6 +29,7 @@ State = frozenset[Fact]
 
 @dataclass(frozen=True)
 class ReferenceGraph:
+    """The turn-based state graph by plain set-based search: the oracle of the grounder's tests."""
     states: list[tuple[State, int]]  # (true fluents, player to move: 0 robot / 1 human)
     edges: list[list[tuple[str, int]]]  # per state: (ground action name, target)
     labels: list[tuple[bool, ...]]
@@ -39,10 +40,12 @@ class ReferenceGraph:
 
     @property
     def n_states(self) -> int:
+        """Number of states."""
         return len(self.states)
 
     @property
     def n_edges(self) -> int:
+        """Number of edges."""
         return sum(len(e) for e in self.edges)
 
 

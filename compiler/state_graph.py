@@ -67,16 +67,20 @@ class StateGraph:
 
     @property
     def n_states(self) -> int:
+        """Number of reachable states."""
         return int(len(self.owner))
 
     @property
     def n_edges(self) -> int:
+        """Number of edges."""
         return int(len(self.targets))
 
     def successors(self, s: int) -> IntArray:
+        """The targets of the edges leaving state ``s``."""
         return self.targets[self.offsets[s] : self.offsets[s + 1]]
 
     def out_edges(self, s: int) -> range:
+        """The edge ids leaving state ``s``."""
         return range(int(self.offsets[s]), int(self.offsets[s + 1]))
 
     def derived_values(self, rows: npt.NDArray[np.uint64] | None = None) -> npt.NDArray[np.bool_]:
@@ -120,6 +124,7 @@ class StateGraph:
         return "  ".join(parts)
 
     def edge_name(self, e: int) -> str:
+        """The ground action of edge ``e`` in PDDL syntax."""
         return self.actions[int(self.edge_action[e])]
 
     def find(self, atoms: set[str] | frozenset[str], owner: int | None = None) -> list[int]:

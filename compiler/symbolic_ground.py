@@ -67,6 +67,7 @@ ORDERS = ("object", "name")
 
 
 def next_name(v: str) -> str:
+    """The next-state copy of BDD variable ``v`` (``v'``)."""
     return v + "'"
 
 
@@ -113,10 +114,12 @@ class SymbolicDomain:
 
     @property
     def next_of(self) -> dict[str, str]:
+        """Each current-state variable mapped to its next-state copy."""
         return {v: next_name(v) for v in self.variables}
 
     @property
     def turn(self) -> BDD:
+        """The BDD of "the robot is to move"."""
         return self.bdd.var(TURN)
 
 

@@ -78,6 +78,7 @@ class Domain:
 
     @property
     def domain(self) -> Path:
+        """The domain file, ``domain.pddl`` of the directory."""
         return self.directory / "domain.pddl"
 
     def problem(self, name: str | None = None) -> Path:

@@ -122,13 +122,16 @@ class Layout:
 
     @property
     def width(self) -> int:
+        """Number of columns."""
         return len(self.terrain[0])
 
     @property
     def height(self) -> int:
+        """Number of rows."""
         return len(self.terrain)
 
     def tile(self, xy: Cell) -> str:
+        """The layout character at ``xy`` (``" "`` is floor)."""
         x, y = xy
         return self.terrain[y][x]
 
@@ -142,6 +145,7 @@ class Layout:
         ]
 
     def neighbours(self, xy: Cell) -> list[Cell]:
+        """The cells next to ``xy`` (up, down, left, right) inside the grid."""
         x, y = xy
         return [
             (x + dx, y + dy)
@@ -150,6 +154,7 @@ class Layout:
         ]
 
     def floor_neighbours(self, xy: Cell) -> list[Cell]:
+        """The floor cells next to ``xy``."""
         return [n for n in self.neighbours(xy) if self.tile(n) == " "]
 
     @property
@@ -465,12 +470,18 @@ class Model:
     counters: tuple[Cell, ...]
 
     def cell_name(self, xy: Cell) -> str:
+        """The PDDL object of cell ``xy``: ``c<x><y>``, or ``c<x>_<y>`` on grids wider or taller
+        than 10.
+        """
         x, y = xy
         if self.layout.width <= 10 and self.layout.height <= 10:
             return f"c{x}{y}"
         return f"c{x}_{y}"
 
     def station_name(self, kind: str, xy: Cell) -> str:
+        """The PDDL object of the station of ``kind`` at ``xy`` (its type's prefix and the cell's
+        coordinates).
+        """
         prefix = STATION_TYPES[kind][1]
         return prefix + self.cell_name(xy)[1:]
 

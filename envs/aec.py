@@ -167,9 +167,12 @@ class TemplateEnv(AECEnv):
 
     # ------------------------------------------------------------------ the AEC API
     def observation_space(self, agent: str) -> Any:
+        """The observation space of ``agent``: the state encoding and its action mask."""
         return self.observation_spaces[agent]
 
     def action_space(self, agent: str) -> Any:
+        """The action space of ``agent``: an index into the actions available to the player to move.
+        """
         return self.action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
@@ -226,6 +229,7 @@ class TemplateEnv(AECEnv):
         return vec
 
     def step(self, action: Any) -> None:
+        """Play ``action`` (an index into the mover's available actions) for the selected agent."""
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -268,6 +272,7 @@ class TemplateEnv(AECEnv):
         return render.image(self._view, self.ctrl.state)
 
     def close(self) -> None:
+        """Release the rendering view, if one was made."""
         self._view = None
 
     # ------------------------------------------------------------------ internals

@@ -135,6 +135,7 @@ class Kitchen:
 
     @staticmethod
     def from_atoms(atoms: Iterable[str], grid: Sequence[str]) -> Kitchen:
+        """The kitchen of a state, read from its true atoms and the layout's ``grid``."""
         cells: dict[str, tuple[int, int]] = {}
         pots: dict[str, tuple[int, int]] = {}
         counters: dict[str, tuple[int, int]] = {}
@@ -218,9 +219,11 @@ def abstract_state(
 class HumanPolicy(Protocol):
     """Cook 2: chooses the human's move; sees every move made (its own and the robot's)."""
 
-    def choose(self, ctrl: Controller) -> str: ...
+    def choose(self, ctrl: Controller) -> str:
+        """The human's next action (a PDDL action name among ``ctrl.available()``)."""
 
-    def observe(self, action: str) -> None: ...
+    def observe(self, action: str) -> None:
+        """Told of every move made, the human's own and the robot's."""
 
 
 class UniformHuman:
@@ -230,10 +233,12 @@ class UniformHuman:
         self.rng = random.Random(f"hrli-overcooked-human:{seed}")
 
     def choose(self, ctrl: Controller) -> str:
+        """An available action, uniformly at random."""
         actions = ctrl.available()
         return actions[self.rng.randrange(len(actions))]
 
     def observe(self, action: str) -> None:
+        """A uniform human ignores the moves."""
         return None
 
 
@@ -245,12 +250,14 @@ class ScriptedHuman:
         self.i = 0
 
     def choose(self, ctrl: Controller) -> str:
+        """The next scripted action, or ``(wait human)`` once the script is played."""
         if self.i < len(self.actions):
             self.i += 1
             return self.actions[self.i - 1]
         return "(wait human)"
 
     def observe(self, action: str) -> None:
+        """A scripted human ignores the moves."""
         return None
 
 
@@ -277,11 +284,13 @@ class TemplateHuman:
         self.human = SimulatedHuman(templates, seed, comply, progress=progress)
 
     def choose(self, ctrl: Controller) -> str:
+        """The simulated human's choice from its own template, given the robot's feedback now."""
         choice = self.human.choose(self.tracker.vertex, ctrl.feedback().record)
         action = self.t.action[choice.edge]
         return action if action is not None else self.t.edge_name(choice.edge)
 
     def observe(self, action: str) -> None:
+        """Advance the human's own file by the action played."""
         self.tracker.step(action)
 
     def goal(self) -> bool:

@@ -182,6 +182,7 @@ class RobotBridge:
         return None
 
     def state_out(self) -> Out:
+        """The message that publishes the current state."""
         return Out(STATE, _dumps(self.state()))
 
     # ------------------------------------------------------------------ internals

@@ -103,6 +103,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``hrli`` argument parser: one subcommand per stage or use (compile, solve, verify, dump,
+    simulate, play, …).
+    """
     parser = _Parser(
         prog="hrli",
         description="hrli: PDDL + LTL task → parity game → permissive strategy "
@@ -368,6 +371,9 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult) -
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    """``hrli compile``: run the pipeline and write the templates file (and
+    ``--pg``/``--hoa``/``--stats``).
+    """
     from hrli.driver import split_inputs
 
     stem = _name_stem(args.files)
@@ -483,6 +489,7 @@ def _solver_argument(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``hrli solve``: solve a pgsolver or HOA game with a registered solver (``--solver``)."""
     from hrli.compiler.export import dumps, templates_document, write_atomic
     from hrli.solver.registry import SOLVERS
 
@@ -544,18 +551,21 @@ def _looks_like_hoa(path: str) -> bool:
 
 
 def cmd_dump(args: argparse.Namespace) -> int:
+    """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
     return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """``hrli verify``: check a templates file against Prop. 2 independently of the solver."""
     from hrli.solver.verifier import main_verify
 
     return main_verify(args.templates)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
     from hrli.runtime.simulate import main_simulate
 
     args.files = _inputs(args.files)
@@ -563,6 +573,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
@@ -576,6 +587,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
+    """``hrli ros``: run the ROS 2 node that serves the robot's template (extra ``ros``)."""
     from hrli.envs.ros import main_ros
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
@@ -602,6 +614,7 @@ def _inputs(files: Sequence[str]) -> list[str]:
 
 
 def cmd_examples(args: argparse.Namespace) -> int:
+    """``hrli examples``: list the bundled domains, or copy them into a folder to edit."""
     from hrli.domains import bundled, copy_examples
 
     if args.list:
@@ -651,6 +664,7 @@ def _alphas(text: str) -> list[float]:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
+    """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
         from hrli.runtime.play import main_play
     except ImportError as exc:  # the optional web stack is missing
@@ -689,6 +703,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """``hrli replay``: recompute a session or simulation log and report any field that differs."""
     from hrli.runtime.replay import main_replay
 
     return int(
@@ -732,6 +747,9 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 
 
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
+    """Parse ``argv`` with ``parser`` and run the chosen subcommand; user errors exit 2 without a
+    traceback.
+    """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
     saved = _install_signal_handlers()

@@ -27,6 +27,7 @@ class Timer:
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
+        """Time the ``with`` block as stage ``name`` (times of a stage run twice add up)."""
         start = time.perf_counter()
         try:
             yield
@@ -58,6 +59,7 @@ class CompileResult:
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Sizes of every stage and the seconds each took, as ``--stats`` prints them."""
         return {
             "states": int(self.graph.n_states),
             "domain_edges": int(self.graph.n_edges),
@@ -72,6 +74,9 @@ class CompileResult:
         }
 
     def document(self, timings: bool = True) -> dict[str, Any]:
+        """The templates document of docs/format.md, as a dict (``timings=False`` leaves the stage
+        times out).
+        """
         from hrli.compiler.export import templates_document
 
         return templates_document(
@@ -86,6 +91,9 @@ class CompileResult:
         )
 
     def to_json(self, timings: bool = True) -> str:
+        """The templates file as text: sorted keys, deterministic (``timings=False`` for
+        byte-identical output).
+        """
         from hrli.compiler.export import dumps
 
         return dumps(self.document(timings))

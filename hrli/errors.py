@@ -106,6 +106,8 @@ class SourceError(HrliError):
         super().__init__(self.render())
 
     def render(self) -> str:
+        """The message: ``file:line:column: kind: message``, the source line with a caret, the hint.
+        """
         where = f"{self.pos}: " if self.pos is not None else ""
         out = [f"{where}{self.kind}: {self.message}"]
         if self.pos is not None and self.source_line is not None:
@@ -146,10 +148,14 @@ def _read_line(path: str, line: int) -> str | None:
 
 
 class PDDLSyntaxError(SourceError):
+    """A PDDL file that does not follow the grammar."""
     kind = "syntax error"
 
 
 class PDDLSemanticError(SourceError):
+    """A PDDL file that parses but is wrong: an unknown name, a wrong arity or type, a missing
+    requirement.
+    """
     kind = "error"
 
 

@@ -82,6 +82,7 @@ def _abstraction_options(p: argparse.ArgumentParser) -> None:
 
 
 def model_of(args: argparse.Namespace) -> oa.Model:
+    """The symbolic kitchen model of the layout the arguments name."""
     layout = oa.layout_from(args.layout)
     return oa.model(layout, counters=args.counters, pots=args.pots, budget=args.budget)
 
@@ -103,6 +104,9 @@ def layout_files(args: argparse.Namespace, workdir: str) -> tuple[oa.Model, Path
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    """``hrli overcooked generate``: write the PDDL domain, problem and Table I task files of a
+    layout.
+    """
     m = model_of(args)
     dest = Path(args.out or m.layout.name)
     written = oa.write_domain(m, dest)
@@ -119,6 +123,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def task_path(directory: Path, task: str) -> Path:
+    """The task file for ``task``: a Table I scenario name in ``directory``, or a path."""
     if task in oa.SCENARIOS:
         return directory / f"task-{task}.ltl"
     if os.path.exists(task):
@@ -141,6 +146,7 @@ def compile_templates(directory: Path, task: Path, objective: str) -> Any:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``hrli overcooked run``: play a layout's game through the Overcooked-AI bridge."""
     from hrli.envs.overcooked import OvercookedBridge, TemplateHuman, UniformHuman, render
     from hrli.runtime.controller import Controller
 

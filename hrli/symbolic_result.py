@@ -53,10 +53,14 @@ class SymbolicCompileResult:
 
     @property
     def game(self) -> Any:
+        """The symbolic parity game."""
         return self.product.game
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Counts of states, vertices, edges and regions, and the BDD's size, as ``--stats`` prints
+        them.
+        """
         g = self.product.game
         sd = self.symbolic_domain
         from hrli.compiler.symbolic_ground import TURN
@@ -79,15 +83,18 @@ class SymbolicCompileResult:
 
     @property
     def initial_cooperative(self) -> bool:
+        """Whether the initial vertex is in the cooperative winning region."""
         g = self.product.game
         return bool(g.bdd.minterm(g.initial) & self.templates.cooperative != g.bdd.false)
 
     @property
     def initial_robot_wins(self) -> bool:
+        """Whether the robot wins alone (zero-sum) from the initial vertex."""
         g = self.product.game
         return bool(g.bdd.minterm(g.initial) & self.templates.robot_wins != g.bdd.false)
 
 
 def check_backend(backend: str) -> None:
+    """Raise :class:`HrliError` unless ``backend`` is one of :data:`BACKENDS`."""
     if backend not in BACKENDS:
         raise HrliError(f"unknown backend {backend!r} (one of {', '.join(BACKENDS)})")

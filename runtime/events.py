@@ -79,6 +79,7 @@ class StepEvent:
         return bool(self.requested) or len(self.prohibited) > len(self.unsafe)
 
     def to_json(self) -> dict[str, Any]:
+        """The event as a JSON object of one log line (``kind: "step"``)."""
         out = asdict(self)
         out["kind"] = "step"
         for key in ("feedback", "requested", "prohibited", "unsafe", "atoms"):
@@ -142,6 +143,7 @@ class StepEvent:
 
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> StepEvent:
+        """Inverse of :meth:`to_json` (the ``kind`` key is dropped)."""
         kw = {k: v for k, v in doc.items() if k != "kind"}
         for key in ("feedback", "requested", "prohibited", "unsafe"):
             kw[key] = tuple(kw.get(key, ()))
@@ -193,6 +195,7 @@ def store_templates_beside(log: str, templates: Templates, role: str) -> dict[st
 
 
 def dumps_line(doc: Mapping[str, Any]) -> str:
+    """One JSON line: sorted keys, compact, with its newline."""
     return json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=False) + "\n"
 
 
@@ -219,15 +222,18 @@ class EventWriter:
         self._out.write(dumps_line(head))
 
     def write(self, event: StepEvent) -> None:
+        """Append one move as a JSON line."""
         assert self._out is not None, "log already closed"
         self._out.write(dumps_line(event.to_json()))
 
     def close(self) -> None:
+        """Finish the log: the temporary file replaces the path."""
         if self._out is not None:
             self._out.commit()
             self._out = None
 
     def abort(self) -> None:
+        """Drop the log: nothing is left at the path (the file is written through a temporary)."""
         if self._out is not None:
             self._out.abort()
             self._out = None
@@ -250,6 +256,7 @@ class EventWriter:
 def write_events(
     path: str | os.PathLike[str], header: Mapping[str, Any], events: Iterable[StepEvent]
 ) -> None:
+    """Write a whole log (header line, then one line per event) atomically."""
     with EventWriter(path, header) as w:
         for ev in events:
             w.write(ev)

@@ -129,6 +129,7 @@ def scenario_for_task(task: str | os.PathLike[str]) -> Scenario | None:
 # ------------------------------------------------------------------ jobs
 @dataclass(frozen=True)
 class Job:
+    """One simulation run of a scenario: its files, variant, α, run index, seed and limits."""
     scenario: Scenario
     robot_file: str
     human_file: str
@@ -345,6 +346,9 @@ class ExperimentResult:
 def write_outputs(
     name: str, scenarios: Sequence[Scenario], rows: list[RunRow], out: Path, figures: bool = True
 ) -> dict[str, Path]:
+    """Write ``runs.csv``, ``summary.csv``, ``timeseries.csv`` (and the figures) into ``out``;
+    returns the files by name.
+    """
     rows = sorted(rows, key=lambda r: (*_key(r), r.run))
     files: dict[str, Path] = {}
     runs_csv = _csv(

@@ -75,6 +75,7 @@ class Violation:
     group: int | None = None  # index into templates.human.live_groups
 
     def to_json(self) -> dict[str, object]:
+        """The violation as a JSON object of a log line."""
         out: dict[str, object] = {"kind": self.kind, "edge": self.edge}
         if self.group is not None:
             out["group"] = self.group
@@ -100,6 +101,7 @@ class Feedback:
 
     @property
     def given(self) -> bool:
+        """Whether the robot says anything at this turn."""
         return bool(self.messages)
 
     @property
@@ -118,10 +120,12 @@ LIVE_RULES = ("every-skip", "repeat-skip", "lasso")
 
 
 def request_sentence(names: list[str]) -> str:
+    """The message that asks for one of the actions ``names``: ``please … or …``."""
     return "please " + " or ".join(names)
 
 
 def prohibit_sentence(name: str) -> str:
+    """The message that forbids action ``name``: ``please do not …``."""
     return f"please do not {name}"
 
 

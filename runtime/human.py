@@ -37,12 +37,23 @@ from hrli.runtime.templates import HUMAN, Templates, action_words
 
 @dataclass(frozen=True)
 class HumanChoice:
+    """A move of the simulated human: the edge, whether it followed feedback (``None``: there was
+    none), the tier it came from.
+    """
     edge: int  # an edge id of the human's own file
     complied: bool | None  # None: no feedback was given at this turn
     tier: int
 
 
 class SimulatedHuman:
+    """The simulated human of Section V-B: a probabilistic strategy for its own task.
+
+    At each of its turns it picks among the edges its own template allows (from
+    its own file, ``objective: human``), and when the robot gives feedback it
+    heeds it with probability ``comply``; ``progress`` biases the choice towards
+    its goal. Seeded, so runs are reproducible.
+    """
+
     def __init__(
         self,
         templates: Templates,

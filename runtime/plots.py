@@ -55,6 +55,7 @@ def _labels(scen: Scenario) -> tuple[str, str]:
 
 
 def scenario_figure(scen: Scenario, rows: Sequence[RunRow], path: Path) -> None:
+    """One scenario's figure (each metric against α, one line per variant) written to ``path``."""
     alphas = sorted({r.alpha for r in rows if r.alpha is not None})
     panels: list[tuple[str, list[RunRow], list[RunRow]]] = []
     for a in alphas:
@@ -106,6 +107,7 @@ def scenario_figure(scen: Scenario, rows: Sequence[RunRow], path: Path) -> None:
 
 def summary_figure(name: str, scenarios: Sequence[Scenario], rows: Sequence[RunRow],
                    path: Path) -> None:
+    """The figure comparing all scenarios of an experiment, written to ``path``."""
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4),
                              squeeze=False)
     for ax, scen in zip(axes.flat, scenarios, strict=False):

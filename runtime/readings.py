@@ -50,6 +50,9 @@ class GoalSpec:
         return cls(str(doc["kind"]), tuple(props))
 
     def reader(self, t: Templates) -> Callable[[int], bool]:
+        """A function from a vertex position of ``t`` to "is this a goal"; unknown propositions
+        raise :class:`HrliError`.
+        """
         if self.kind == "label":
             missing = [p for p in self.propositions if p not in t.propositions]
             if missing:
@@ -84,6 +87,7 @@ class Recipe:
             raise ValueError(f"recipe op must be ==, >= or <=, not {self.op!r}")
 
     def accepts(self, k: int) -> bool:
+        """Whether a soup of ``k`` onions meets the recipe."""
         if self.op == "==":
             return k == self.onions
         if self.op == ">=":
@@ -135,6 +139,7 @@ class SoupSpec:
                    predicate=str(doc["predicate"]), number=number)
 
     def read(self, atoms: tuple[str, ...]) -> int | None:
+        """The number of the delivered soup in ``atoms``, or ``None`` if none is delivered."""
         pat = re.compile(r"\(\s*" + re.escape(self.predicate) + r"\s+" + self.number + r"\s*\)")
         for a in atoms:
             m = pat.fullmatch(a)

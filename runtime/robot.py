@@ -65,6 +65,7 @@ def candidate_tiers(t: Templates, tpl: PlayerTemplate, v: int) -> list[list[int]
 
 
 def first_tier(t: Templates, tpl: PlayerTemplate, v: int) -> tuple[int, list[int]]:
+    """The first non-empty tier of candidate edges at ``v`` and its number (1: template-allowed)."""
     for tier, edges in enumerate(candidate_tiers(t, tpl, v), start=1):
         if edges:
             return tier, edges

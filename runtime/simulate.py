@@ -36,6 +36,9 @@ from hrli.runtime.tracker import ActionNotAvailable, Tracker
 # ------------------------------------------------------------------ results
 @dataclass(frozen=True)
 class Soup:
+    """A delivered soup: the step, its onions, and whether it meets the robot's and the human's
+    recipes.
+    """
     step: int
     onions: int
     robot: bool
@@ -57,10 +60,12 @@ class RunResult:
 
     @property
     def moves(self) -> int:
+        """Number of moves, both players'."""
         return len(self.events)
 
     @property
     def human_turns(self) -> int:
+        """Number of human moves."""
         return sum(1 for e in self.events if e.mover == "human")
 
     def _pct(self, pred: Callable[[Soup], bool]) -> float | None:
@@ -73,10 +78,12 @@ class RunResult:
 
     @property
     def human_pct(self) -> float | None:
+        """% of delivered soups meeting the human's recipe (None: no soup)."""
         return self._pct(lambda s: s.human)
 
     @property
     def both_pct(self) -> float | None:
+        """% of delivered soups meeting both recipes (None: no soup)."""
         return self._pct(lambda s: s.robot and s.human)
 
     @property
@@ -93,6 +100,7 @@ class RunResult:
 
     @property
     def violation_frequency(self) -> float:
+        """Human moves that violated Π_h / human moves."""
         n = self.human_turns
         return sum(1 for e in self.events if e.violations) / n if n else 0.0
 
@@ -103,14 +111,17 @@ class RunResult:
 
     @property
     def human_goal_frequency(self) -> float:
+        """Moves that reach a human-goal vertex / moves."""
         return sum(e.human_goal for e in self.events) / self.moves if self.moves else 0.0
 
     @property
     def both_goal_frequency(self) -> float:
+        """Moves that reach a goal of both tasks at once / moves."""
         n = self.moves
         return sum(e.robot_goal and e.human_goal for e in self.events) / n if n else 0.0
 
     def summary(self) -> dict[str, Any]:
+        """The run's metrics as a flat dict (what ``hrli simulate`` prints)."""
         return {
             "moves": self.moves,
             "status": self.status,
@@ -128,6 +139,7 @@ class RunResult:
 
 
 class StopRule(Protocol):
+    """When to end a run early: called after every move with the result so far."""
     def __call__(self, result: RunResult) -> bool: ...
 
 

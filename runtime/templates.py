@@ -132,13 +132,16 @@ class Templates:
     # ----------------------------------------------------------------- queries
     @property
     def n_vertices(self) -> int:
+        """Number of vertices."""
         return len(self.owner)
 
     @property
     def n_edges(self) -> int:
+        """Number of edges."""
         return len(self.source)
 
     def template(self, player: str) -> PlayerTemplate:
+        """The template of ``player`` (``"robot"`` or ``"human"``)."""
         if player == "robot":
             return self.robot
         if player == "human":
@@ -161,6 +164,7 @@ class Templates:
         return int(hits[0])
 
     def atoms(self, state: int) -> tuple[str, ...]:
+        """The true ground atoms of domain state ``state`` (empty if the file has none)."""
         return self.state_atoms[state] if self.state_atoms is not None else ()
 
     def label_names(self, state: int) -> tuple[str, ...]:

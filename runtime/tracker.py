@@ -42,15 +42,18 @@ class Tracker:
     # ------------------------------------------------------------- observers
     @property
     def owner(self) -> int:
+        """The player to move: 0 the robot, 1 the human."""
         return int(self.t.owner[self.vertex])
 
     @property
     def state(self) -> int | None:
+        """The domain state of the current vertex (``None`` in a bare game)."""
         g = int(self.t.vertex_state[self.vertex])
         return None if g < 0 else g
 
     @property
     def automaton_state(self) -> int | None:
+        """The automaton state of the current vertex (``None`` in a bare game)."""
         q = int(self.t.vertex_automaton_state[self.vertex])
         return None if q < 0 else q
 

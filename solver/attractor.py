@@ -90,6 +90,7 @@ class Arena:
         return vertices[self._stamp[vertices] == positions]
 
     def player_mask(self, player: int) -> BoolArray:
+        """The vertices owned by ``player``."""
         return self.is_robot if player == ROBOT else self.is_human
 
     def out_degree_in(self, mask: BoolArray) -> IntArray:

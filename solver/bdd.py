@@ -66,6 +66,7 @@ class BddManager:
 
     # --- variables -------------------------------------------------------
     def var(self, name: str) -> BDD:
+        """The BDD of the variable called ``name``."""
         return self._vars[name]
 
     def level(self, name: str) -> int:
@@ -89,9 +90,11 @@ class BddManager:
     # --- operations ------------------------------------------------------
     @staticmethod
     def neg(u: BDD) -> BDD:
+        """``¬u``."""
         return -u
 
     def exist(self, u: BDD, cube: BDD) -> BDD:
+        """∃ of the variables in ``cube`` over ``u``."""
         return self.b.bdd_exist(u, cube)
 
     def and_exist(self, u: BDD, v: BDD, cube: BDD) -> BDD:
@@ -115,12 +118,15 @@ class BddManager:
         return self.b.bdd_appex(u, literals, self.b.bddop_and, variables)
 
     def iff(self, u: BDD, v: BDD) -> BDD:
+        """``u ↔ v``."""
         return self.b.bdd_biimp(u, v)
 
     def ite(self, c: BDD, t: BDD, e: BDD) -> BDD:
+        """If ``c`` then ``t`` else ``e``."""
         return self.b.bdd_ite(c, t, e)
 
     def conj(self, parts: Iterable[BDD]) -> BDD:
+        """The conjunction of ``parts`` (true when empty)."""
         out = self.true
         for p in parts:
             out = out & p
@@ -129,6 +135,7 @@ class BddManager:
         return out
 
     def disj(self, parts: Iterable[BDD]) -> BDD:
+        """The disjunction of ``parts`` (false when empty)."""
         out = self.false
         for p in parts:
             out = out | p
@@ -144,6 +151,7 @@ class BddManager:
         return int(round(self.b.bdd_satcountset(u, cube)))
 
     def node_count(self, u: BDD) -> int:
+        """Number of BDD nodes of ``u``."""
         return int(self.b.bdd_nodecount(u))
 
     def pick(self, u: BDD, names: Sequence[str]) -> dict[str, bool] | None:

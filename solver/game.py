@@ -67,10 +67,12 @@ class ParityGame:
 
     @property
     def n(self) -> int:
+        """Number of vertices."""
         return len(self.owner)
 
     @property
     def m(self) -> int:
+        """Number of edges."""
         return len(self.targets)
 
     @property
@@ -83,12 +85,15 @@ class ParityGame:
         return self._source
 
     def successors(self, v: int) -> IntArray:
+        """The targets of the edges leaving vertex ``v``."""
         return self.targets[self.offsets[v] : self.offsets[v + 1]]
 
     def out_edges(self, v: int) -> range:
+        """The edge ids leaving vertex ``v``."""
         return range(int(self.offsets[v]), int(self.offsets[v + 1]))
 
     def vertex_id(self, v: int) -> int:
+        """The name of vertex ``v`` in the input file (``v`` itself for compiled games)."""
         return int(self.ids[v]) if self.ids is not None else v
 
     @classmethod

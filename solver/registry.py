@@ -28,11 +28,17 @@ class SolverResult:
 
 
 class Solver(Protocol):
-    def solve(self, game: ParityGame) -> SolverResult: ...
+    """What the registry asks of a solver: one ``solve`` method."""
+
+    def solve(self, game: ParityGame) -> SolverResult:
+        """Solve ``game``: the zero-sum regions, and the template pair if it makes one."""
+        ...
 
 
 @dataclass(frozen=True)
 class SolverInfo:
+    """One registry entry: the id ``--solver`` takes, the kind, a one-line description, a factory.
+    """
     id: str
     kind: Kind
     description: str
@@ -43,6 +49,7 @@ class ZielonkaSolver:
     """Zero-sum regions by Zielonka's recursive algorithm."""
 
     def solve(self, game: ParityGame) -> SolverResult:
+        """The zero-sum winning regions by Zielonka's algorithm (no templates)."""
         from hrli.solver.templates import check_total
         from hrli.solver.zielonka import zielonka
 
@@ -55,6 +62,7 @@ class CosmoSolver:
     """Template pair by CoSMo's single-objective construction, plus Zielonka."""
 
     def solve(self, game: ParityGame) -> SolverResult:
+        """Winning regions and the template pair (Prop. 2) by CoSMo's construction."""
         from hrli.solver.templates import synthesize
 
         pair = synthesize(game)

@@ -151,10 +151,12 @@ class SymbolicGame:
 
     @property
     def actions(self) -> tuple[str, ...]:
+        """The action name of every move, in move order."""
         return tuple(mv.action for mv in self.moves)
 
     @property
     def state_cube(self) -> BDD:
+        """The cube of all current-state variables."""
         return self.bdd.cube(self.variables)
 
     def count(self, u: BDD) -> int:
@@ -162,10 +164,12 @@ class SymbolicGame:
         return self.bdd.count(u, self.state_cube)
 
     def count_edges(self, edges: EdgeSet) -> int:
+        """Number of edges in ``edges`` (one BDD per move)."""
         cube = self.state_cube
         return sum(self.bdd.count(e, cube) for e in edges)
 
     def owned_by(self, player: int) -> BDD:
+        """The vertices owned by ``player``."""
         return self.robot if player == ROBOT else self.vertices & -self.robot
 
     # --- one step ----------------------------------------------------------
@@ -308,6 +312,7 @@ def _zielonka(
 
 
 def game_priority(prio: Sequence[tuple[int, BDD]], d: int, b: BddManager) -> BDD:
+    """The vertices of priority ``d``, given the (priority, vertex set) pairs ``prio``."""
     for p, s in prio:
         if p == d:
             return s

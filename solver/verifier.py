@@ -121,6 +121,7 @@ class Lasso:
 
     @property
     def start(self) -> int:
+        """The first vertex of the lasso."""
         return self.prefix[0] if self.prefix else self.cycle[0]
 
 
@@ -153,13 +154,16 @@ class VerifyReport:
 
     @property
     def ok(self) -> bool:
+        """Whether every check passed."""
         return all(c.passed for c in self.checks)
 
     @property
     def failures(self) -> list[CheckResult]:
+        """The checks that failed."""
         return [c for c in self.checks if not c.passed]
 
     def check(self, name: str) -> CheckResult:
+        """The result of the check called ``name`` (one of :data:`CHECK_NAMES`)."""
         for c in self.checks:
             if c.name == name:
                 return c
@@ -203,6 +207,9 @@ class LassoFacts:
     violated_groups: dict[str, tuple[int, ...]]
 
     def complies(self, who: str) -> bool:
+        """Whether the lasso's play complies with ``who``'s template (no unsafe or co-live edge, no
+        violated live group).
+        """
         return not (self.unsafe[who] or self.co_live[who] or self.violated_groups[who])
 
 

@@ -79,10 +79,12 @@ class VerifierInput:
 
     @property
     def n(self) -> int:
+        """Number of vertices."""
         return len(self.ids)
 
     @property
     def m(self) -> int:
+        """Number of edges."""
         return len(self.source)
 
 

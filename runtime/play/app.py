@@ -71,6 +71,9 @@ def _static(name: str) -> str:
 
 
 class BadRequest(Exception):
+    """A request the game refuses (bad token, stale step, unknown action); answered with ``status``.
+    """
+
     def __init__(self, message: str, status: int = 400) -> None:
         super().__init__(message)
         self.status = status
@@ -167,25 +170,32 @@ class PlayApp:
 
     # ------------------------------------------------------------ GET
     async def index(self, request: Request) -> Response:
+        """``GET /``: the whole page."""
         return HTMLResponse(page(self.session, self.view, self.token, self.title))
 
     async def fragment(self, request: Request) -> Response:
+        """``GET /fragment``: the game part of the page, for the script to swap in."""
         return HTMLResponse(fragment(self.session, self.view, self.token))
 
     async def state(self, request: Request) -> Response:
+        """``GET /state``: the session as JSON."""
         return JSONResponse(self.session.snapshot())
 
     async def script(self, request: Request) -> Response:
+        """``GET /static/play.js``: the page's script."""
         return Response(self.js, media_type="text/javascript; charset=utf-8")
 
     async def style(self, request: Request) -> Response:
+        """``GET /static/play.css``: the page's style sheet."""
         return Response(self.css, media_type="text/css; charset=utf-8")
 
     async def favicon(self, request: Request) -> Response:
+        """``GET /favicon.ico``: no icon."""
         return Response(status_code=204)
 
     # ------------------------------------------------------------ POST
     async def act(self, request: Request) -> Response:
+        """``POST /act``: the person's move."""
         fields = await read_fields(request, {"token", "step", "action"})
         self._check_token(fields)
         step = _int_field(fields, "step")
@@ -196,12 +206,14 @@ class PlayApp:
         return self._answer(request)
 
     async def robot(self, request: Request) -> Response:
+        """``POST /robot``: let the robot move."""
         fields = await read_fields(request, {"token", "step"})
         self._check_token(fields)
         self.session.robot_move(_int_field(fields, "step"))
         return self._answer(request)
 
     async def alpha(self, request: Request) -> Response:
+        """``POST /alpha``: change the feedback threshold α."""
         fields = await read_fields(request, {"token", "alpha"})
         self._check_token(fields)
         raw = fields.get("alpha")
@@ -217,6 +229,7 @@ class PlayApp:
         return self._answer(request)
 
     async def restart(self, request: Request) -> Response:
+        """``POST /restart``: a new game (and a new log)."""
         fields = await read_fields(request, {"token"})
         self._check_token(fields)
         self.session.restart()

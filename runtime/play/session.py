@@ -68,6 +68,7 @@ class PlayError(HrliError):
 
 
 def utc_now() -> str:
+    """The current time in UTC, ISO 8601 with milliseconds (``…Z``)."""
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
@@ -134,12 +135,14 @@ class SessionLog:
         self._fh.flush()
 
     def step(self, event: StepEvent, *, when: str, shown: str | None) -> None:
+        """Log one move with the time it was made and when its feedback was shown."""
         doc = event.to_json()
         doc["time"] = when
         doc["shown"] = shown
         self._write(doc)
 
     def close(self) -> None:
+        """Close the log file."""
         if self._fh is not None:
             self._fh.close()
             self._fh = None
@@ -297,6 +300,7 @@ class PlaySession:
             self._start_game()
 
     def close(self) -> None:
+        """Close the session's log."""
         with self.lock:
             if self.log is not None:
                 self.log.close()
@@ -309,6 +313,7 @@ class PlaySession:
     # ------------------------------------------------------------ queries
     @property
     def turn(self) -> str:
+        """``"robot"`` or ``"human"``: who moves now."""
         return self.controller.turn
 
     @property
@@ -319,6 +324,7 @@ class PlaySession:
 
     @property
     def atoms(self) -> tuple[str, ...]:
+        """The true ground atoms of the current state."""
         return tuple(self.controller.state)
 
     def human_actions(self) -> list[ActionView]:
@@ -340,9 +346,11 @@ class PlaySession:
         ]
 
     def robot_goal_now(self) -> bool:
+        """Whether the robot's task is at a goal now."""
         return bool(self._robot_goal(self.controller.vertex))
 
     def human_goal_now(self) -> bool | None:
+        """Whether the human's own task is at a goal now (``None`` without the human's file)."""
         if self._human_goal is None or self.htracker is None:
             return None
         return bool(self._human_goal(self.htracker.vertex))

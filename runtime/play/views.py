@@ -64,17 +64,21 @@ def words(atom_or_action: str) -> list[str]:
 
 
 def human_actions_by_target(actions: Sequence[ActionView]) -> dict[str, ActionView]:
+    """The person's actions keyed by action name."""
     return {a.action: a for a in actions}
 
 
 class View(Protocol):
+    """How a domain is drawn: a name and a board."""
     name: str
 
-    def board(self, session: PlaySession, token: str) -> str: ...
+    def board(self, session: PlaySession, token: str) -> str:
+        """The HTML of the board for the current state."""
 
 
 # ------------------------------------------------------------------ shared widgets
 def hidden(token: str, step: int) -> str:
+    """The hidden form fields every move carries: the session token and the step."""
     return (
         f'<input type="hidden" name="token" value="{escape(token)}">'
         f'<input type="hidden" name="step" value="{step}">'
@@ -82,6 +86,8 @@ def hidden(token: str, step: int) -> str:
 
 
 def action_classes(a: ActionView) -> str:
+    """The CSS classes of an action's button (``act``, ``unsafe``, ``requested``, ``prohibited``).
+    """
     cls = ["act"]
     if a.unsafe:
         cls.append("unsafe")
@@ -93,6 +99,7 @@ def action_classes(a: ActionView) -> str:
 
 
 def action_title(a: ActionView) -> str:
+    """The tooltip of an action's button: what the robot says about it."""
     notes = []
     if a.unsafe:
         notes.append("unsafe: the template forbids it (it leaves the cooperative region)")
@@ -104,6 +111,7 @@ def action_title(a: ActionView) -> str:
 
 
 def action_button(a: ActionView, label: str | None = None, extra: str = "") -> str:
+    """The HTML button that plays action ``a`` (with its unsafe/requested/prohibited marks)."""
     badge = ""
     if a.unsafe:
         badge = '<span class="badge b-unsafe">unsafe</span>'
@@ -120,12 +128,14 @@ def action_button(a: ActionView, label: str | None = None, extra: str = "") -> s
 
 
 def action_form(inner: str, token: str, step: int, cls: str = "") -> str:
+    """A form that posts the move ``inner`` holds, with the token and step."""
     return (
         f'<form method="post" action="/act" class="js {cls}">{hidden(token, step)}{inner}</form>'
     )
 
 
 def action_list(session: PlaySession, token: str) -> str:
+    """The list of the person's actions now, or a note at the robot's turn."""
     acts = session.human_actions()
     if not acts:
         return ""
@@ -148,6 +158,9 @@ class GridView:
 
     @staticmethod
     def detect(t: Templates) -> GridView | None:
+        """The grid view if every action but a wait acts on a cell ``c<row><column>``, else
+        ``None``.
+        """
         cells: set[tuple[int, int]] = set()
         for a in sorted({x for x in t.action if x is not None}):
             w = action_words(a)
@@ -164,6 +177,7 @@ class GridView:
         return GridView(max(r for r, _ in cells), max(c for _, c in cells))
 
     def board(self, session: PlaySession, token: str) -> str:
+        """The gridworld board: one button per cell, coloured by its block."""
         colour: dict[str, str] = {}
         for atom in session.atoms:
             m = _GRID_ATOM.fullmatch(atom)
@@ -217,6 +231,7 @@ def _changed_cells(session: PlaySession) -> set[str]:
 # ------------------------------------------------------------------ kitchen
 @dataclass
 class Station:
+    """A kitchen station of the board: its object name, kind and cell (``None`` if not placed)."""
     name: str
     kind: str
     xy: tuple[int, int] | None
@@ -238,6 +253,7 @@ class KitchenView:
 
     @staticmethod
     def detect(t: Templates) -> KitchenView | None:
+        """The kitchen view if the file's atoms describe an Overcooked kitchen, else ``None``."""
         cells: dict[str, tuple[int, int] | None] = {}
         stations: dict[str, Station] = {}
         agents: set[str] = set()
@@ -280,6 +296,9 @@ class KitchenView:
 
     # facts of one state, read tolerantly (unknown atoms are simply not drawn here)
     def facts(self, atoms: Iterable[str]) -> dict[str, dict[str, str]]:
+        """What the atoms say, per relation: where each cook is, what it holds, each station's
+        content.
+        """
         at: dict[str, str] = {}
         holding: dict[str, str] = {}
         station: dict[str, str] = {}
@@ -309,6 +328,9 @@ class KitchenView:
         return {"at": at, "holding": holding, "station": station}
 
     def board(self, session: PlaySession, token: str) -> str:
+        """The Overcooked board: the kitchen's tiles with cooks, items and pots; moves are on the
+        tiles.
+        """
         f = self.facts(session.atoms)
         acts = human_actions_by_target(session.human_actions())
         on_tile: dict[str, list[ActionView]] = {}
@@ -412,6 +434,7 @@ class GenericView:
     name: str = "generic"
 
     def board(self, session: PlaySession, token: str) -> str:
+        """The board of any domain: the true atoms grouped by predicate, and the action list."""
         groups: dict[str, list[str]] = {}
         for atom in session.atoms:
             w = words(atom)
@@ -465,6 +488,7 @@ def sparkline(freqs: Sequence[float], alpha: float, width: int = 260, height: in
 
 
 def progress_panel(session: PlaySession) -> str:
+    """The panel of how often each task has reached its goal so far."""
     p = session.progress
     rows = [
         f'<tr><th>robot\'s task</th><td id="robot-goals">goal reached {p.robot_goals}×'
@@ -505,6 +529,7 @@ def progress_panel(session: PlaySession) -> str:
 
 
 def controls(session: PlaySession, token: str) -> str:
+    """The controls: the feedback threshold α and a restart button."""
     return (
         '<section class="controls">'
         '<form method="post" action="/alpha" class="js alphaform">'
@@ -522,6 +547,7 @@ def controls(session: PlaySession, token: str) -> str:
 
 
 def turn_panel(session: PlaySession, token: str) -> str:
+    """The panel of whose turn it is, the robot's last move and the feedback."""
     out = []
     last = session.last.get("robot")
     if last is not None and last.action is not None:
@@ -572,6 +598,7 @@ def fragment(session: PlaySession, view: View, token: str) -> str:
 
 
 def page(session: PlaySession, view: View, token: str, title: str) -> str:
+    """The whole HTML page of the game."""
     return (
         "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\">"
         f"<title>hrli play — {escape(title)}</title>"
