@@ -115,6 +115,7 @@ class SymbolicTemplates:
 
     # ------------------------------------------------------------ queries
     def template(self, player: str) -> SymbolicPlayerTemplate:
+        """The template of ``player`` (``"robot"`` or ``"human"``)."""
         if player == "robot":
             return self.robot
         if player == "human":
@@ -126,12 +127,15 @@ class SymbolicTemplates:
         return "human" if vertex[self._turn] else "robot"
 
     def is_vertex(self, vertex: Vertex) -> bool:
+        """Whether the valuation ``vertex`` is a vertex of the game."""
         return self.holds(self._vertices, vertex)
 
     def cooperative(self, vertex: Vertex) -> bool:
+        """Whether ``vertex`` is in the cooperative winning region."""
         return self.holds(self._cooperative, vertex)
 
     def zero_sum(self, vertex: Vertex) -> bool:
+        """Whether the robot wins alone (zero-sum) from ``vertex``."""
         return self.holds(self._zero_sum, vertex)
 
     def priority(self, vertex: Vertex) -> int:
@@ -143,6 +147,7 @@ class SymbolicTemplates:
         return -1
 
     def automaton_state(self, vertex: Vertex) -> int:
+        """The automaton state encoded in ``vertex``'s automaton bits."""
         return sum(1 << j for j, p in enumerate(self.automaton_bits) if vertex[p])
 
     def enabled(self, vertex: Vertex, memo: dict[int, int] | None = None) -> list[int]:
@@ -186,6 +191,9 @@ class SymbolicTemplates:
         return out
 
     def in_condition(self, player: str, group: int, vertex: Vertex) -> bool:
+        """Whether ``vertex`` is in the condition set of live group ``group`` of ``player``'s
+        template.
+        """
         return self.holds(self.template(player).live_groups[group][0], vertex)
 
     def atoms(self, vertex: Vertex) -> tuple[str, ...]:
@@ -194,6 +202,7 @@ class SymbolicTemplates:
                             if vertex[p]))
 
     def label_names(self, vertex: Vertex) -> tuple[str, ...]:
+        """The propositions true at ``vertex``, in ``propositions`` order."""
         memo: dict[int, int] = {}
         return tuple(p for p, node in zip(self.propositions, self._labels, strict=True)
                      if self.holds(node, vertex, memo))

@@ -242,6 +242,9 @@ class SymbolicView(Templates):
     # --------------------------------------------------------------- queries
     @property
     def n_vertices(self) -> int:
+        """Not available: a symbolic file's vertices are not enumerated (raises
+        :class:`TemplateFileError`).
+        """
         raise TemplateFileError(
             f"{self.path or 'the symbolic templates'}: the vertices of a symbolic file are not "
             "enumerated (the non-adaptive robot needs them; use adaptive=True)"
@@ -249,12 +252,17 @@ class SymbolicView(Templates):
 
     @property
     def n_edges(self) -> int:
+        """Number of edges enumerated so far."""
         return len(self._source)
 
     def out_edges(self, v: int) -> Any:
+        """The edges leaving vertex ``v``, enumerated on first use."""
         return np.asarray(self._expand(int(v)), dtype=np.int64)
 
     def vertex_of(self, state: int, automaton_state: int) -> int | None:
+        """The vertex of (``state``, ``automaton_state``), enumerated if new; ``None`` if it is not
+        in the game.
+        """
         x = list(self._states[state])
         for j, p in enumerate(self._st.automaton_bits):
             x[p] = bool((automaton_state >> j) & 1)
@@ -264,24 +272,32 @@ class SymbolicView(Templates):
         return self._vertex(key) if self._st.is_vertex(key) else None
 
     def position(self, vertex_id: int) -> int:
+        """The position of vertex id ``vertex_id`` (ids are positions here)."""
         if not 0 <= vertex_id < len(self._vertices):
             raise TemplateFileError(f"no vertex with id {vertex_id}")
         return vertex_id
 
     def atoms(self, state: int) -> tuple[str, ...]:
+        """The true ground atoms of enumerated state ``state``."""
         return self._st.atoms(self._states[state])
 
     def label_names(self, state: int) -> tuple[str, ...]:
+        """The propositions true in enumerated state ``state``."""
         return self._st.label_names(self._states[state])
 
     def valuation(self, state: int) -> int:
+        """The valuation of the automaton's propositions in state ``state`` (bit *i*: proposition
+        *i*).
+        """
         names = set(self.label_names(state))
         return sum(1 << i for i, p in enumerate(self.automaton_propositions or ()) if p in names)
 
     def edge_name(self, edge: int) -> str:
+        """The action of edge ``edge``, without parentheses."""
         return action_words(self._action[edge])
 
     def find_edge(self, v: int, action: str) -> int | None:
+        """The edge out of ``v`` whose action is ``action``, or ``None``."""
         want = action_words(action)
         for e in self._expand(int(v)):
             if action_words(self._action[e]) == want:

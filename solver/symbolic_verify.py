@@ -55,9 +55,11 @@ class SymbolicFile:
     high: list[int]
 
     def root(self, node: int) -> BDD:
+        """The BDD of stored node ``node``."""
         return self.nodes[node]
 
     def holds(self, node: int, x: tuple[bool, ...]) -> bool:
+        """Whether the BDD at ``node`` is true under the valuation ``x``."""
         while node > 1:
             node = self.high[node] if x[self.level[node]] else self.low[node]
         return node == 1
@@ -97,6 +99,9 @@ def read(path: str) -> SymbolicFile:
 
 @dataclass
 class SymbolicCheck:
+    """The outcome of one set-level check: passed, failed, or not checked (``None``), with a
+    message.
+    """
     name: str
     passed: bool | None  # None: not checked
     message: str = ""
@@ -104,6 +109,9 @@ class SymbolicCheck:
 
 @dataclass
 class SymbolicReport:
+    """The verdict on a symbolic templates file: the set-level checks, and the explicit verifier's
+    report when the game was small enough to enumerate.
+    """
     path: str
     vertices: int
     checks: list[SymbolicCheck] = field(default_factory=list)
@@ -111,10 +119,14 @@ class SymbolicReport:
 
     @property
     def ok(self) -> bool:
+        """Whether no check failed (checks not run do not count) and the explicit report, if any, is
+        ok.
+        """
         return all(c.passed is not False for c in self.checks) and (
             self.explicit is None or self.explicit.ok)
 
     def render(self) -> str:
+        """The report as ``hrli verify`` prints it."""
         lines = [f"verifying {self.path} (symbolic): {self.vertices} vertices"]
         for c in self.checks:
             mark = "ok  " if c.passed else ("FAIL" if c.passed is False else "n/a ")
@@ -187,6 +199,9 @@ def _region(g: _Game, priorities: list[tuple[int, BDD]]) -> BDD:
 
 
 def symbolic_checks(f: SymbolicFile) -> list[SymbolicCheck]:
+    """The set-level checks of Prop. 2 on a symbolic file, by symbolic fixpoints of its own (no
+    solver code).
+    """
     b = f.bdd
     g = _Game(f)
     roots = f.header["roots"]
@@ -322,6 +337,9 @@ def enumerate_game(f: SymbolicFile) -> Any:
 
 
 def verify_symbolic(path: str, max_vertices: int = DEFAULT_MAX_VERTICES) -> SymbolicReport:
+    """Verify the symbolic file at ``path``: set-level checks, and the explicit verifier on the
+    enumerated game when it has at most ``max_vertices`` vertices.
+    """
     f = read(path)
     n = f.bdd.count(f.root(f.header["roots"]["vertices"]), f.bdd.cube(f.variables))
     report = SymbolicReport(path, n, symbolic_checks(f))
@@ -339,6 +357,9 @@ def verify_symbolic(path: str, max_vertices: int = DEFAULT_MAX_VERTICES) -> Symb
 
 def main_verify_symbolic(path: str, out: TextIO | None = None,
                          err: TextIO | None = None) -> int:
+    """``hrli verify`` on a symbolic file: print the report; exit 0 if it is ok, 1 if a check fails,
+    2 on a bad file.
+    """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     try:
