@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hrli import progress as progress_display
-from hrli.errors import HrliError
+from hrli.errors import HrliError, SourceError, SourcePos
 
 
 class Timer:
@@ -99,6 +99,27 @@ class CompileResult:
             timings=self.timings if timings else None,
         )
 
+    def write(self, path: str, *, binary: bool, timings: bool = True) -> None:
+        """Write the templates file: JSON (docs/format.md) or its binary encoding."""
+        if not binary:
+            from hrli.compiler.export import dumps, write_atomic
+
+            write_atomic(path, dumps(self.document(timings)))
+            return
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(
+            path,
+            self.game,
+            self.templates,
+            source=self.source,
+            objective=self.objective,
+            domain=binary_domain(self.graph, self.product),
+            automaton=self.automaton,
+            stats=self.stats,
+            timings=self.timings if timings else None,
+        )
+
     def to_json(self, timings: bool = True) -> str:
         """The templates file as text: sorted keys, deterministic (``timings=False`` for
         byte-identical output).
@@ -128,6 +149,50 @@ def _domain_view(result: CompileResult) -> Any:
         state_label=label,
         vertex_state=product.state,
         vertex_automaton_state=product.automaton_state,
+        edge_action=edge_action,
+    )
+
+
+def binary_domain(graph: Any, product: Any) -> Any:
+    """The domain side of the binary encoding, as arrays (see ``BinaryDomain``)."""
+    from hrli.compiler.export import BinaryDomain
+
+    n = graph.n_states
+    names = list(graph.fluents) + list(graph.derived)
+    order = np.argsort(np.array(names, dtype=object), kind="stable")
+    n_fluents = len(graph.fluents)
+    bits = np.ascontiguousarray(graph.bits, dtype="<u8").view(np.uint8).reshape(n, -1)
+    width = (len(names) + 7) // 8
+    if not graph.derived and bool(np.all(order == np.arange(len(names)))):
+        # Fluents already in name order: the bitset rows are the packed matrix.
+        packed = bits[:, :width]
+    else:
+        packed = np.zeros((n, width), dtype=np.uint8)
+        step = 1 << 18
+        for lo in range(0, n, step):
+            rows = np.unpackbits(bits[lo : lo + step], axis=1, bitorder="little")
+            matrix = rows[:, :n_fluents].astype(bool)
+            if graph.derived:
+                matrix = np.concatenate(
+                    [matrix, graph.derived_values(graph.bits[lo : lo + step])], axis=1
+                )
+            packed[lo : lo + step] = np.packbits(matrix[:, order], axis=1, bitorder="little")
+    labels = np.packbits(np.asarray(graph.labels, dtype=bool), axis=1, bitorder="little")
+    label = np.zeros(n, dtype=np.uint64)
+    for byte in range(labels.shape[1]):
+        label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
+    edge_action = np.asarray(graph.edge_action)
+    if not product.identity:
+        edge_action = edge_action[product.domain_edge]
+    return BinaryDomain(
+        propositions=tuple(graph.propositions),
+        atoms=tuple(np.array(names, dtype=object)[order].tolist()),
+        state_atoms=packed,
+        state_owner=np.asarray(graph.owner),
+        state_label=label,
+        vertex_state=product.state,
+        vertex_automaton_state=product.automaton_state,
+        actions=tuple(graph.actions),
         edge_action=edge_action,
     )
 
@@ -172,18 +237,31 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     task: str | None = None
     for p in paths:
         text = read_source(p, "input file")
-        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
+        content = _COMMENTS.sub("", text)
+        if not content.strip():
+            raise SourceError("the file holds nothing but comments", SourcePos(p, 1, 1))
+        if _first_token(text) == "(" or _DEFINE.search(content):
             pddl.append(p)
         elif task is None:
             task = p
         else:
-            raise HrliError(f"two task files given: {task} and {p}")
+            raise SourceError(
+                f"two task files given: {task} and this one",
+                SourcePos(p, 1, 1),
+                hint="a PDDL domain or problem starts with '(define'; if one of the two is "
+                "PDDL, its beginning is damaged",
+            )
     if not pddl:
         raise HrliError(
             "no PDDL file given (expected a domain and a problem, or one file with both)"
         )
     if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
+        raise SourceError(
+            f"too many PDDL files: {', '.join(pddl[:2])} and this one",
+            SourcePos(pddl[2], 1, 1),
+            hint="give a domain and a problem (or one file with both) and the task file; "
+            "a task file does not start with '('",
+        )
     return pddl, task
 
 
