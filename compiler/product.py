@@ -77,18 +77,21 @@ class Product:
 
     @property
     def state(self) -> IntArray:
+        """``state[v]``: the domain state of vertex ``v``."""
         if self._state is None:
             return np.arange(self.game.n, dtype=np.int64)
         return self._state
 
     @property
     def automaton_state(self) -> IntArray:
+        """``automaton_state[v]``: the automaton state of vertex ``v``."""
         if self._automaton_state is None:
             return np.zeros(self.game.n, dtype=np.int64)
         return self._automaton_state
 
     @property
     def domain_edge(self) -> IntArray:
+        """``domain_edge[e]``: the domain edge game edge ``e`` comes from."""
         if self._domain_edge is None:
             return np.arange(self.game.m, dtype=np.int64)
         return self._domain_edge
