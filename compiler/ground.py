@@ -150,6 +150,7 @@ def build_state_graph(
     progress: Progress | bool | None = None,
     propositions: list[tuple[str, m.TFormula]] | None = None,
     grounded: GroundTask | None = None,
+    max_ground: int | None = None,
 ) -> StateGraph:
     """The paper's reactive planning domain D for ``task`` (Section II-A).
 
@@ -162,7 +163,7 @@ def build_state_graph(
     :class:`hrli.compiler.explore.DeadEndError`.  ``propositions`` overrides
     the task's (name, state formula) list.
     """
-    gt = grounded if grounded is not None else ground_task(domain, problem)
+    gt = grounded if grounded is not None else _ground(domain, problem, max_ground, progress)
     owners = _owners(gt, task)
     compiled = Compiled(gt, owners)
     n = len(gt.actions)
@@ -197,6 +198,7 @@ def explore_classical(
     max_states: int = 5_000_000,
     progress: Progress | bool | None = None,
     grounded: GroundTask | None = None,
+    max_ground: int | None = None,
 ) -> StateGraph:
     """The classical one-player transition system: every action is one agent's.
 
@@ -204,11 +206,19 @@ def explore_classical(
     out-edges (``dead_ends`` counts them).  This is what ``hrli compile DOMAIN
     PROBLEM --stats`` reports, comparable with any PDDL tool's state count.
     """
-    gt = grounded if grounded is not None else ground_task(domain, problem)
+    gt = grounded if grounded is not None else _ground(domain, problem, max_ground, progress)
     compiled = Compiled(gt, None)
     result = explore(compiled, max_states=max_states, progress=progress,
                      describe=_describer(gt, compiled))
     return _finish(gt, compiled, result.bits, result, (), [], -1, -1)
+
+
+def _ground(
+    domain: m.Domain, problem: m.Problem, max_ground: int | None, progress: Any
+) -> GroundTask:
+    """Grounding, with its budget; a progress callable is for exploration only."""
+    show = progress if isinstance(progress, bool) else None
+    return ground_task(domain, problem, max_ground=max_ground, progress=show)
 
 
 def stats_json(graph: StateGraph, ground_actions: int, seconds: float) -> dict[str, Any]:

@@ -18,10 +18,13 @@ value is fixed by the static facts is a constant node.
 from __future__ import annotations
 
 import itertools
+import math
+import time
 from collections.abc import Callable, Iterable, Mapping
 
 from hrli.compiler.model import ground_atom
-from hrli.compiler.normalize import NF, NAnd, NEq, NLit, NOr, free_variables
+from hrli.compiler.normalize import NF, NAnd, NEq, NLit, NOr, NQuant, free_variables
+from hrli.errors import LimitExceeded
 
 TRUE = 0
 FALSE = 1
@@ -183,6 +186,93 @@ class FormulaTable:
         return any(self.evaluate(c, true) for c in self.data[node])
 
 
+#: Default of ``--max-ground``: the most assignments one quantifier (or one
+#: schema's parameters) may be expanded over; grounding as a whole may visit
+#: :data:`TOTAL_FACTOR` times as many.  About a minute of grounding on a
+#: laptop-class machine.
+DEFAULT_MAX_GROUND = 1_000_000
+TOTAL_FACTOR = 20
+
+
+class GroundingLimit(LimitExceeded):
+    """Grounding would expand a quantifier (or a schema) beyond ``--max-ground``."""
+
+
+class GroundingBudget:
+    """Bounds the work of grounding, which ``--max-states`` cannot (it starts later).
+
+    Before a quantifier is expanded its size, the product of its variables'
+    domain sizes, is checked against ``limit``; every assignment visited
+    counts against ``limit * TOTAL_FACTOR``.  ``context`` names what is being
+    grounded (``action 'place-blue'``) for the message; ``tick`` is called
+    every few thousand assignments (progress).
+    """
+
+    def __init__(self, limit: int | None = None, tick: Callable[[int], None] | None = None):
+        self.limit = limit if limit is not None else DEFAULT_MAX_GROUND
+        self.total = self.limit * TOTAL_FACTOR
+        self.used = 0
+        self.context = "the task"
+        self.tick = tick
+        self.started = time.perf_counter()
+
+    def expand(self, f: NQuant, domains: list[tuple[str, ...]]) -> None:
+        size = math.prod(len(d) for d in domains)
+        if size > self.limit:
+            sizes = " × ".join(f"{len(d):,}" for d in domains)
+            raise GroundingLimit(
+                f"grounding stopped: {self.context} has a quantifier over "
+                f"{describe_quantifier(f)}, which "
+                f"expands over {sizes} = {size:,} assignments, more than the limit of "
+                f"{self.limit:,} (raise it with --max-ground, or quantify over fewer "
+                "variables, e.g. keep a count in a fluent)"
+            )
+
+    def enumerate(self, what: str, domains: list[tuple[str, ...]]) -> None:
+        """A schema's parameters enumerated over their types (no body atom binds them)."""
+        size = math.prod(len(d) for d in domains)
+        if size > self.limit:
+            raise GroundingLimit(
+                f"grounding stopped: {what} has {size:,} assignments of its unbound "
+                f"parameters, more than the limit of {self.limit:,} (raise it with "
+                "--max-ground, or mention the parameters in a positive precondition)"
+            )
+
+    def spend(self) -> None:
+        self.used += 1
+        if self.used & 0xFFF == 0:
+            if self.used > self.total:
+                raise GroundingLimit(
+                    f"grounding stopped while grounding {self.context}: {self.used:,} "
+                    f"quantifier and parameter assignments after "
+                    f"{time.perf_counter() - self.started:.1f} s, more than "
+                    f"{TOTAL_FACTOR} × --max-ground = {self.total:,}"
+                )
+            if self.tick is not None:
+                self.tick(self.used)
+
+
+def describe_quantifier(f: NQuant) -> str:
+    """``(?x ?y ?z - cell)``: the quantifier's variables as PDDL writes them.
+
+    Normalisation renames variables apart (``?x#1``) and may turn
+    ``not (exists …)`` into ``forall``; the variables, as written, are what
+    the user can find in the file.
+    """
+    groups: list[tuple[list[str], tuple[str, ...]]] = []
+    for full_name, types in f.variables:
+        name = full_name.split("#", 1)[0]
+        if groups and groups[-1][1] == types:
+            groups[-1][0].append(name)
+        else:
+            groups.append(([name], types))
+    parts = []
+    for names, types in groups:
+        kind = types[0] if len(types) == 1 else f"(either {' '.join(types)})"
+        parts.append(f"{' '.join(names)} - {kind}")
+    return f"({' '.join(parts)})"
+
+
 class Instantiator:
     """Grounds normal-form conditions under variable bindings.
 
@@ -209,6 +299,7 @@ class Instantiator:
         self._free: dict[int, tuple[str, ...]] = {}
         self._memo: dict[tuple[int, tuple[str, ...]], int] = {}
         self._keep: list[NF] = []  # keeps memo keys' objects alive (ids stay valid)
+        self.budget = GroundingBudget()
 
     def domain_of(self, types: tuple[str, ...]) -> tuple[str, ...]:
         """The objects of any of ``types`` (``either``), sorted."""
@@ -264,10 +355,12 @@ class Instantiator:
         # over every assignment of its variables to objects of their types.
         names = [v for v, _ in f.variables]
         domains = [self.domain_of(types) for _, types in f.variables]
+        self.budget.expand(f, domains)
         inner = dict(env)
         stop = FALSE if f.universal else TRUE
         parts = []
         for values in itertools.product(*domains):
+            self.budget.spend()
             inner.update(zip(names, values, strict=True))
             g = self.ground(f.body, inner)
             if g == stop:

@@ -33,8 +33,16 @@ from collections import deque
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
+from hrli import progress as progress_display
 from hrli.compiler import model as m
-from hrli.compiler.ground_formula import FALSE, TRUE, AtomTable, FormulaTable, Instantiator
+from hrli.compiler.ground_formula import (
+    FALSE,
+    TRUE,
+    AtomTable,
+    FormulaTable,
+    GroundingBudget,
+    Instantiator,
+)
 from hrli.compiler.normalize import N_TRUE, NLit, NormalizedDomain, NSchema, normalize
 
 
@@ -143,8 +151,29 @@ class _Index:
         return self.tables[(predicate, positions)].get(key, [])
 
 
-def ground(domain: m.Domain, problem: m.Problem) -> GroundTask:
-    """Ground ``domain``/``problem`` by relaxed reachability (see module docstring)."""
+def ground(
+    domain: m.Domain,
+    problem: m.Problem,
+    *,
+    max_ground: int | None = None,
+    progress: bool | None = None,
+) -> GroundTask:
+    """Ground ``domain``/``problem`` by relaxed reachability (see module docstring).
+
+    ``max_ground`` bounds the expansion of quantifiers and unbound parameters
+    (:class:`~hrli.compiler.ground_formula.GroundingBudget`; default
+    :data:`~hrli.compiler.ground_formula.DEFAULT_MAX_GROUND`); ``progress``
+    shows the assignments visited on stderr (see :mod:`hrli.progress`).
+    """
+    with progress_display.counting("grounding", unit="assignments", show=progress) as bar:
+
+        def tick(used: int) -> None:
+            bar.update(used - bar.n)
+
+        return _ground(domain, problem, GroundingBudget(max_ground, tick))
+
+
+def _ground(domain: m.Domain, problem: m.Problem, budget: GroundingBudget) -> GroundTask:
     norm = normalize(domain)
     objects = m.objects_by_type(domain, problem)
     members = {t: frozenset(objs) for t, objs in objects.items()}
@@ -153,6 +182,7 @@ def ground(domain: m.Domain, problem: m.Problem) -> GroundTask:
     init_facts = sorted({(a.predicate, tuple(t.name for t in a.args)) for a in problem.init})
     static_true = frozenset(f for f in init_facts if f[0] in norm.static)
     inst = Instantiator(atoms, formulas, objects, norm.static, static_true)
+    inst.budget = budget
 
     def of_type(obj: str, types: tuple[str, ...]) -> bool:
         return any(obj in members.get(t, frozenset()) for t in types)
@@ -232,9 +262,14 @@ def ground(domain: m.Domain, problem: m.Problem) -> GroundTask:
 
     def candidate(rule: _Rule, env: dict[str, str]) -> None:
         schema = rule.schema
+        what = f"{'axiom' if schema.head is not None else 'action'} '{schema.name}'"
+        budget.context = what
         free = [(v, t) for v, t in schema.params if v not in env]
         domains = [inst.domain_of(t) for _, t in free]
+        if free:
+            budget.enumerate(what, domains)
         for values in itertools.product(*domains):
+            budget.spend()
             full = dict(env)
             full.update(zip((v for v, _ in free), values, strict=True))
             args = tuple(full[v] for v, _ in schema.params)
@@ -260,8 +295,10 @@ def ground(domain: m.Domain, problem: m.Problem) -> GroundTask:
                     continue
                 names = [v for v, _ in eff.variables]
                 edomains = [inst.domain_of(t) for _, t in eff.variables]
+                budget.enumerate(f"a forall effect of {what}", edomains)
                 inner = dict(full)
                 for evalues in itertools.product(*edomains):
+                    budget.spend()
                     inner.update(zip(names, evalues, strict=True))
                     cond = inst.ground(eff.condition, inner)
                     if cond == FALSE:

@@ -81,6 +81,14 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="stop exploring after N states (default: 5,000,000)",
     )
     p.add_argument(
+        "--max-ground",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="stop grounding a quantifier or schema that expands over more than N "
+        "assignments (default: 1,000,000; all of grounding: 20 N)",
+    )
+    p.add_argument(
         "--ltl-timeout",
         type=_positive_seconds,
         default=60.0,
@@ -409,6 +417,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         objective=args.objective,
         dead_end=args.dead_end,
         max_states=args.max_states,
+        max_ground=args.max_ground,
         ltl_timeout=args.ltl_timeout,
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
@@ -482,7 +491,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states
+        domain, problem, max_states=args.max_states, max_ground=args.max_ground
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -657,6 +666,16 @@ def _seconds(text: str, *, zero: bool) -> float:
     if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
         bound = "zero or more" if zero else "more than zero"
         raise argparse.ArgumentTypeError(f"must be a finite number of seconds, {bound}: {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
     return value
 
 

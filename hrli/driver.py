@@ -212,6 +212,7 @@ def compile_files(
     objective: str = "robot",
     dead_end: str = "wait",
     max_states: int = 5_000_000,
+    max_ground: int | None = None,
     ltl_timeout: float = 60.0,
     progress: bool | None = None,
     on_warning: Callable[[Any], None] | None = None,
@@ -272,7 +273,7 @@ def compile_files(
             with timer.stage("ground", display=False):
                 graph = build_state_graph(
                     domain, problem, task, dead_end=dead_end, max_states=max_states,
-                    progress=progress,
+                    progress=progress, max_ground=max_ground,
                 )
             with timer.stage("automaton"):
                 automaton = pending.result()
