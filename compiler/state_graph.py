@@ -61,22 +61,29 @@ class StateGraph:
     derived: tuple[str, ...] = ()
     ground_actions: int = 0
     two_player: bool = True
+    #: states are numbered by the breadth-first search from ``initial`` (as
+    #: :func:`hrli.compiler.explore.explore` numbers them), so all are reachable
+    bfs_numbered: bool = False
     _derived_of: Callable[[npt.NDArray[np.uint64]], npt.NDArray[np.bool_]] | None = field(
         default=None, repr=False
     )
 
     @property
     def n_states(self) -> int:
+        """Number of reachable states."""
         return int(len(self.owner))
 
     @property
     def n_edges(self) -> int:
+        """Number of edges."""
         return int(len(self.targets))
 
     def successors(self, s: int) -> IntArray:
+        """The targets of the edges leaving state ``s``."""
         return self.targets[self.offsets[s] : self.offsets[s + 1]]
 
     def out_edges(self, s: int) -> range:
+        """The edge ids leaving state ``s``."""
         return range(int(self.offsets[s]), int(self.offsets[s + 1]))
 
     def derived_values(self, rows: npt.NDArray[np.uint64] | None = None) -> npt.NDArray[np.bool_]:
@@ -120,6 +127,7 @@ class StateGraph:
         return "  ".join(parts)
 
     def edge_name(self, e: int) -> str:
+        """The ground action of edge ``e`` in PDDL syntax."""
         return self.actions[int(self.edge_action[e])]
 
     def find(self, atoms: set[str] | frozenset[str], owner: int | None = None) -> list[int]:

@@ -68,6 +68,7 @@ class CompileResult:
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Sizes of every stage and the seconds each took, as ``--stats`` prints them."""
         return {
             "states": int(self.graph.n_states),
             "domain_edges": int(self.graph.n_edges),
@@ -82,6 +83,9 @@ class CompileResult:
         }
 
     def document(self, timings: bool = True) -> dict[str, Any]:
+        """The templates document of docs/format.md, as a dict (``timings=False`` leaves the stage
+        times out).
+        """
         from hrli.compiler.export import templates_document
 
         return templates_document(
@@ -95,7 +99,31 @@ class CompileResult:
             timings=self.timings if timings else None,
         )
 
+    def write(self, path: str, *, binary: bool, timings: bool = True) -> None:
+        """Write the templates file: JSON (docs/format.md) or its binary encoding."""
+        if not binary:
+            from hrli.compiler.export import dumps, write_atomic
+
+            write_atomic(path, dumps(self.document(timings)))
+            return
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(
+            path,
+            self.game,
+            self.templates,
+            source=self.source,
+            objective=self.objective,
+            domain=binary_domain(self.graph, self.product),
+            automaton=self.automaton,
+            stats=self.stats,
+            timings=self.timings if timings else None,
+        )
+
     def to_json(self, timings: bool = True) -> str:
+        """The templates file as text: sorted keys, deterministic (``timings=False`` for
+        byte-identical output).
+        """
         from hrli.compiler.export import dumps
 
         return dumps(self.document(timings))
@@ -121,6 +149,50 @@ def _domain_view(result: CompileResult) -> Any:
         state_label=label,
         vertex_state=product.state,
         vertex_automaton_state=product.automaton_state,
+        edge_action=edge_action,
+    )
+
+
+def binary_domain(graph: Any, product: Any) -> Any:
+    """The domain side of the binary encoding, as arrays (see ``BinaryDomain``)."""
+    from hrli.compiler.export import BinaryDomain
+
+    n = graph.n_states
+    names = list(graph.fluents) + list(graph.derived)
+    order = np.argsort(np.array(names, dtype=object), kind="stable")
+    n_fluents = len(graph.fluents)
+    bits = np.ascontiguousarray(graph.bits, dtype="<u8").view(np.uint8).reshape(n, -1)
+    width = (len(names) + 7) // 8
+    if not graph.derived and bool(np.all(order == np.arange(len(names)))):
+        # Fluents already in name order: the bitset rows are the packed matrix.
+        packed = bits[:, :width]
+    else:
+        packed = np.zeros((n, width), dtype=np.uint8)
+        step = 1 << 18
+        for lo in range(0, n, step):
+            rows = np.unpackbits(bits[lo : lo + step], axis=1, bitorder="little")
+            matrix = rows[:, :n_fluents].astype(bool)
+            if graph.derived:
+                matrix = np.concatenate(
+                    [matrix, graph.derived_values(graph.bits[lo : lo + step])], axis=1
+                )
+            packed[lo : lo + step] = np.packbits(matrix[:, order], axis=1, bitorder="little")
+    labels = np.packbits(np.asarray(graph.labels, dtype=bool), axis=1, bitorder="little")
+    label = np.zeros(n, dtype=np.uint64)
+    for byte in range(labels.shape[1]):
+        label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
+    edge_action = np.asarray(graph.edge_action)
+    if not product.identity:
+        edge_action = edge_action[product.domain_edge]
+    return BinaryDomain(
+        propositions=tuple(graph.propositions),
+        atoms=tuple(np.array(names, dtype=object)[order].tolist()),
+        state_atoms=packed,
+        state_owner=np.asarray(graph.owner),
+        state_label=label,
+        vertex_state=product.state,
+        vertex_automaton_state=product.automaton_state,
+        actions=tuple(graph.actions),
         edge_action=edge_action,
     )
 
