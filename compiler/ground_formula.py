@@ -225,6 +225,9 @@ class GroundingBudget:
         self.started = time.perf_counter()
 
     def expand(self, f: NQuant, domains: list[tuple[str, ...]]) -> None:
+        """Check that the quantifier ``f`` over ``domains`` expands to at most the limit of
+        assignments; raise :class:`GroundingLimit` naming it otherwise.
+        """
         size = math.prod(len(d) for d in domains)
         if size > self.limit:
             sizes = " × ".join(f"{len(d):,}" for d in domains)
@@ -247,6 +250,9 @@ class GroundingBudget:
             )
 
     def spend(self) -> None:
+        """Count one assignment; past the total budget raise :class:`GroundingLimit` (checked every
+        4,096, when progress is reported too).
+        """
         self.used += 1
         if self.used & 0xFFF == 0:
             if self.used > self.total:
