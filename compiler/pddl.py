@@ -83,7 +83,7 @@ from hrli.errors import (
     SourceError,
     SourcePos,
     UnsupportedFeatureError,
-    suggest,
+    did_you_mean,
 )
 
 __all__ = [
@@ -247,12 +247,11 @@ class _Builder(Transformer[Token, Any]):
         for tok in c[1:]:
             key = _lower(tok)
             if key not in KNOWN_REQUIREMENTS:
-                near = suggest(key, KNOWN_REQUIREMENTS)
                 raise self._error(
                     PDDLSemanticError,
                     f"unknown requirement '{tok}'",
                     self._p(tok),
-                    hint=f"did you mean '{near}'?" if near else None,
+                    hint=did_you_mean(key, KNOWN_REQUIREMENTS),
                 )
             if key not in keys:
                 keys.append(key)
@@ -765,7 +764,7 @@ def _expected_hint(expected: Iterable[str], lark: Lark, got: str | None = None) 
     if not words:
         return None
     keywords = [w.strip("'") for w in words if w.startswith("'")]
-    near = suggest(got.lower(), keywords) if got else None
+    near = did_you_mean(got.lower(), keywords) if got else None
     if len(words) > 8:
         words = words[:8] + ["…"]
     text = (
@@ -773,7 +772,7 @@ def _expected_hint(expected: Iterable[str], lark: Lark, got: str | None = None) 
         if len(words) == 1
         else ("expected " + ", ".join(words[:-1]) + " or " + words[-1])
     )
-    return text + (f"; did you mean '{near}'?" if near else "")
+    return text + (f"; {near}" if near else "")
 
 
 def _breadcrumb(text: str, offset: int) -> str:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from hrli.errors import HrliError, suggest
+from hrli.errors import HrliError, did_you_mean
 from hrli.fileio import write_text_atomic
 
 #: ``DOMAIN[:TASK][@PROBLEM]``; the parts are file-name stems without dots, so
@@ -102,11 +102,11 @@ class Domain:
                 else f"domain {self.name} has no {kind} file ({kind}*.{_ext(kind)})"
             )
         if name not in files:
-            hint = suggest(name, [k for k in files if k])
+            hint = did_you_mean(name, [k for k in files if k])
             known = ", ".join(sorted(k or f"(default {kind}.{_ext(kind)})" for k in files))
             raise HrliError(
                 f"domain {self.name} has no {kind} {name!r}"
-                + (f" (did you mean {hint!r}?)" if hint else "")
+                + (f" ({hint})" if hint else "")
                 + f"; it has: {known or 'none'}"
             )
         return files[name]
@@ -156,10 +156,10 @@ def lookup(name: str) -> Domain:
     domains = bundled()
     if name in domains:
         return domains[name]
-    hint = suggest(name, domains)
+    hint = did_you_mean(name, domains)
     raise HrliError(
         f"{name}: neither a file nor a bundled domain"
-        + (f" (did you mean {hint!r}?)" if hint else "")
+        + (f" ({hint})" if hint else "")
         + f"; bundled: {', '.join(domains) or 'none'} (hrli examples DIR copies them out)"
     )
 

@@ -37,7 +37,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hrli.errors import HrliError, SourceError, SourcePos, UnsupportedFeatureError, suggest
+from hrli.errors import (
+    HrliError,
+    SourceError,
+    SourcePos,
+    UnsupportedFeatureError,
+    did_you_mean,
+)
 from hrli.fileio import write_text_atomic
 
 #: The five layouts of Carroll et al. (2019), bundled with their Table I tasks.
@@ -221,14 +227,13 @@ def read_layout(source: str | os.PathLike[str], *, text: str | None = None) -> L
 
     for key in values:
         if key not in KNOWN_KEYS:
-            hint = suggest(key, KNOWN_KEYS)
             message = (
                 f"layout key {key!r} is not supported by the turn-based model"
                 + (" (a custom start state: the model starts from the grid)"
                    if key == "start_state" else "")
             )
             raise UnsupportedFeatureError(message, key_pos(key), source_line=src(nodes[key].lineno),
-                                          hint=f"did you mean {hint!r}?" if hint else None)
+                                          hint=did_you_mean(key, KNOWN_KEYS))
     if "grid" not in values:
         raise LayoutError("the layout has no 'grid'", at(1, 1), source_line=src(1))
     grid = values["grid"]
@@ -730,10 +735,10 @@ def layout_path(name: str) -> Path:
 def bundled_layout(name: str) -> Layout:
     """One of the classic layouts (:data:`CLASSIC`), from its bundled ``.layout`` file."""
     if name not in CLASSIC:
-        hint = suggest(name, CLASSIC)
+        hint = did_you_mean(name, CLASSIC)
         raise HrliError(
             f"no bundled Overcooked-AI layout {name!r}"
-            + (f" (did you mean {hint!r}?)" if hint else "")
+            + (f" ({hint})" if hint else "")
             + f"; bundled: {', '.join(CLASSIC)}"
         )
     return read_layout(layout_path(name))
