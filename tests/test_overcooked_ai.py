@@ -196,10 +196,10 @@ def test_cli_generate_refuses_a_bad_layout_and_writes_nothing(
     assert not out.exists()
 
 
-def test_bundled_names_compile_through_the_domain_registry(tmp_path: Path) -> None:
-    target = tmp_path / "fc.json"
-    assert main(["compile", "forced_coordination:incompatible", "-o", str(target)]) == 0
-    assert main(["verify", str(target)]) == 0
+def test_bundled_names_reach_every_layout_and_task() -> None:
+    for name in oa.CLASSIC:
+        for scenario in oa.SCENARIOS:
+            assert main(["compile", f"{name}:{scenario}", "--check"]) == 0
 
 
 WIDE = '''{
