@@ -14,7 +14,7 @@ any user file; :func:`problem_text` writes the PDDL problem of the layout for
 the turn-based kitchen domain of ``domains/overcooked/domain.pddl`` (the same
 rules for every layout: several pots, dispensers and serving stations are
 several objects of their types); :func:`task_text` writes the three Table I
-tasks of the paper (Section V).  ``domains/overcooked_ai.md`` is the
+tasks of the paper (Section V).  ``docs/overcooked-ai.md`` describes the
 abstraction: what the model keeps, what it drops, and the state counts.
 
 Cook 1 is the robot and cook 2 the human.  A layout the model cannot express

@@ -326,11 +326,6 @@ class BridgeRun:
     checks: int = 0  # state comparisons made (one per tick, plus the initial state)
     states: list[Any] = field(default_factory=list)  # the simulator's states, with frames
 
-    @property
-    def mismatches(self) -> int:
-        """Always 0 for a run that returned: a mismatch raises :class:`StateMismatch`."""
-        return 0
-
 
 class OvercookedBridge:
     """:class:`hrli.Controller` as cook 1 in Overcooked-AI's ``OvercookedGridworld``.

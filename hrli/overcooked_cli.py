@@ -168,8 +168,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     soups = ", ".join(f"{d.cook} {d.onions} onion{'s' if d.onions != 1 else ''}"
                       for d in run.deliveries) or "none"
     print(f"{m.layout.name}, {task.name}: {stats['states']:,} states, compiled in {compiled:.1f} s")
-    print(f"moves {len(run.moves)}, simulator ticks {run.ticks}, state checks {run.checks}, "
-          f"mismatches {run.mismatches}")
+    # a difference at any tick raises StateMismatch, so a run that returns matched throughout
+    print(f"moves {len(run.moves)}, simulator ticks {run.ticks}, "
+          f"{run.checks} states read back, every one equal to hrli's")
     print(f"soups {len(run.deliveries)} ({soups}); reward {run.reward:g}; "
           f"feedback at {sum(1 for r in run.moves if r.feedback)} of "
           f"{sum(1 for r in run.moves if r.player == 'human')} human turns; {played:.1f} s")

@@ -165,7 +165,7 @@ def test_cli_run_draws_a_picture(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(["overcooked", "run", "forced_coordination", "incompatible", "--moves", "60",
                  "-o", str(out), "--every", "3"]) == 0
     text = capsys.readouterr().out
-    assert "moves 60" in text and "mismatches 0" in text
+    assert "moves 60" in text and "every one equal to hrli's" in text
     assert out.stat().st_size > 0
 
 
