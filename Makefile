@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hrli-installed
 
-.PHONY: demo test test-corpus lint bench clean browser
+.PHONY: demo test test-corpus lint bench clean browser docs
 
 # The ROS wheels pull in lark-parser 0.12 (for message generation, which works with
 # lark 1.x too); it installs into the same `lark` package as lark 1.x, overwrites it
@@ -42,9 +42,19 @@ browser:
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 	fi
 
+# Seeded mutation fuzzing of every input format through the CLI (tests/fuzzing.py);
+# failing inputs are kept under tests/data/fuzz/ and rerun by make test.
+N ?= 2000
+fuzz: $(STAMP)
+	$(BIN)/python tests/fuzzing.py --cases $(N)
+
 lint: $(STAMP)
 	$(BIN)/ruff check hrli compiler solver runtime grammars domains envs tests bench
 	$(BIN)/python tools/typecheck.py
+
+# The HTML API reference (pdoc) into build/api/, which is not committed.
+docs: $(STAMP)
+	$(BIN)/python tools/apidocs.py
 
 bench: $(STAMP)
 	$(BIN)/python bench/parse.py
@@ -52,4 +62,4 @@ bench: $(STAMP)
 	$(BIN)/python bench/solve.py
 
 clean:
-	rm -rf $(VENV) .mypy_cache .pytest_cache .typecheck
+	rm -rf $(VENV) .mypy_cache .pytest_cache .typecheck build/api

@@ -163,13 +163,16 @@ class TemplateEnv(AECEnv):
         self.action_spaces = {a: _spaces.Discrete(self.n_actions) for a in self.possible_agents}
         self._obs_size = max(size, 1)
         self._view: Any = None
-        self._reset_state(seed)
+        self._reset_state()
 
     # ------------------------------------------------------------------ the AEC API
     def observation_space(self, agent: str) -> Any:
+        """The observation space of ``agent``: the state encoding and its action mask."""
         return self.observation_spaces[agent]
 
     def action_space(self, agent: str) -> Any:
+        """The action space of ``agent``: an index into the actions available to the player to move.
+        """
         return self.action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
@@ -177,9 +180,9 @@ class TemplateEnv(AECEnv):
         if seed is not None:
             self._seeds = random.Random(seed)
             self._seed_spaces = seed
-        self._reset_state(seed)
+        self._reset_state()
 
-    def _reset_state(self, seed: int | None) -> None:
+    def _reset_state(self) -> None:
         self.ctrl.reset(seed=self._seeds.randrange(2**63))
         self._human_tracker = (Tracker(self.human_templates)
                                if self.human_templates is not None else None)
@@ -226,6 +229,7 @@ class TemplateEnv(AECEnv):
         return vec
 
     def step(self, action: Any) -> None:
+        """Play ``action`` (an index into the mover's available actions) for the selected agent."""
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -268,6 +272,7 @@ class TemplateEnv(AECEnv):
         return render.image(self._view, self.ctrl.state)
 
     def close(self) -> None:
+        """Release the rendering view, if one was made."""
         self._view = None
 
     # ------------------------------------------------------------------ internals

@@ -81,6 +81,14 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="stop exploring after N states (default: 5,000,000)",
     )
     p.add_argument(
+        "--max-ground",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="stop grounding a quantifier or schema that expands over more than N "
+        "assignments (default: 1,000,000; all of grounding: 20 N)",
+    )
+    p.add_argument(
         "--ltl-timeout",
         type=_positive_seconds,
         default=60.0,
@@ -92,6 +100,13 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         choices=("robot", "human"),
         default="robot",
         help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name, JSON "
+        "otherwise; without -o, binary beyond 2,000,000 edges)",
     )
     p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
     p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
@@ -106,6 +121,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``hrli`` argument parser: one subcommand per stage or use (compile, solve, verify, dump,
+    simulate, play, …).
+    """
     parser = _Parser(
         prog="hrli",
         description="hrli: PDDL + LTL task → parity game → permissive strategy "
@@ -139,6 +157,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
     _solver_argument(p)
+    p.add_argument(
+        "--output-format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name)",
+    )
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -390,6 +414,9 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    """``hrli compile``: run the pipeline and write the templates file (and
+    ``--pg``/``--hoa``/``--stats``).
+    """
     from hrli.driver import split_inputs
 
     stem = _name_stem(args.files)
@@ -401,7 +428,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         if not args.stats:
             raise HrliError("no task file given: add task.ltl, or use --check / --stats")
         return _classical_stats(pddl, args)
-    from hrli.compiler.export import dumps, game_to_hoa, write_atomic
+    from hrli.compiler.export import game_to_hoa, write_atomic
     from hrli.driver import compile_files
 
     result = compile_files(
@@ -409,6 +436,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         objective=args.objective,
         dead_end=args.dead_end,
         max_states=args.max_states,
+        max_ground=args.max_ground,
         ltl_timeout=args.ltl_timeout,
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
@@ -416,10 +444,12 @@ def cmd_compile(args: argparse.Namespace) -> int:
     if getattr(result, "backend", "explicit") == "symbolic":
         return _symbolic_summary(args, result, stem, task_path)
     start = time.perf_counter()
-    out = args.output or ((stem or Path(task_path).stem) + ".templates.json")
+    binary = _binary_output(args.format, args.output, result.game.m)
+    out = args.output or (
+        (stem or Path(task_path).stem) + (".templates.bin" if binary else ".templates.json")
+    )
     with progress.stage("export"):
-        text = dumps(result.document(timings=not args.no_timings))
-        write_atomic(out, text)
+        result.write(out, binary=binary, timings=not args.no_timings)
         if args.hoa:
             write_atomic(args.hoa, game_to_hoa(result.game))
         if args.pg:
@@ -482,7 +512,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states
+        domain, problem, max_states=args.max_states, max_ground=args.max_ground
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -505,6 +535,7 @@ def _solver_argument(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``hrli solve``: solve a pgsolver or HOA game with a registered solver (``--solver``)."""
     from hrli.compiler.export import dumps, templates_document, write_atomic
     from hrli.solver.registry import SOLVERS
 
@@ -546,16 +577,34 @@ def cmd_solve(args: argparse.Namespace) -> int:
             regions["timings"] = timings
         write_atomic(args.output or "-", dumps(regions))
         return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
-    doc = templates_document(
-        game,
-        pair,
-        source={"kind": fmt, "game": args.game},
-        stats={"vertices": game.n, "edges": game.m},
-        timings=timings,
-    )
-    text = dumps(doc)
-    write_atomic(args.output or "-", text)
+    fields: dict[str, Any] = {
+        "source": {"kind": fmt, "game": args.game},
+        "stats": {"vertices": game.n, "edges": game.m},
+        "timings": timings,
+    }
+    out = args.output or "-"
+    if _binary_output(args.output_format, out, 0):
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(out, game, pair, **fields)
+    else:
+        write_atomic(out, dumps(templates_document(game, pair, **fields)))
     return EXIT_OK if pair.cooperative[game.initial] else EXIT_NEGATIVE
+
+
+#: Beyond this many edges a compile without ``-o`` writes the binary encoding.
+BINARY_DEFAULT_EDGES = 2_000_000
+
+
+def _binary_output(choice: str, output: str | None, edges: int) -> bool:
+    """Whether to write the binary templates encoding (docs/format.md, "Binary encoding")."""
+    if choice != "auto":
+        return choice == "binary"
+    if output is None:
+        return edges > BINARY_DEFAULT_EDGES
+    from hrli.compiler.export import binary_path
+
+    return binary_path(output)
 
 
 def _looks_like_hoa(path: str) -> bool:
@@ -568,12 +617,14 @@ def _looks_like_hoa(path: str) -> bool:
 
 
 def cmd_dump(args: argparse.Namespace) -> int:
+    """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
     return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """``hrli verify``: check a templates file against Prop. 2 independently of the solver."""
     from hrli.runtime.symbolic_templates import is_symbolic_path
     from hrli.solver.verifier import main_verify
 
@@ -586,6 +637,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
     from hrli.runtime.simulate import main_simulate
 
     args.files = _inputs(args.files)
@@ -593,6 +645,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
@@ -606,6 +659,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
+    """``hrli ros``: run the ROS 2 node that serves the robot's template (extra ``ros``)."""
     from hrli.envs.ros import main_ros
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
@@ -632,6 +686,7 @@ def _inputs(files: Sequence[str]) -> list[str]:
 
 
 def cmd_examples(args: argparse.Namespace) -> int:
+    """``hrli examples``: list the bundled domains, or copy them into a folder to edit."""
     from hrli.domains import bundled, copy_examples
 
     if args.list:
@@ -660,6 +715,16 @@ def _seconds(text: str, *, zero: bool) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
+    return value
+
+
 def _positive_seconds(text: str) -> float:
     return _seconds(text, zero=False)
 
@@ -681,6 +746,7 @@ def _alphas(text: str) -> list[float]:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
+    """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
         from hrli.runtime.play import main_play
     except ImportError as exc:  # the optional web stack is missing
@@ -719,6 +785,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """``hrli replay``: recompute a session or simulation log and report any field that differs."""
     from hrli.runtime.replay import main_replay
 
     return int(
@@ -840,6 +907,9 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 
 
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
+    """Parse ``argv`` with ``parser`` and run the chosen subcommand; user errors exit 2 without a
+    traceback.
+    """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
     previous_display = progress.configured()
