@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from row_grid import row_gridworld
 
 from hrli.cli import main
 from hrli.compiler.ground_formula import GroundingBudget, GroundingLimit, describe_quantifier
@@ -20,31 +21,11 @@ from hrli.errors import PDDLSyntaxError
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "domains" / "gridworld"
-TASK = """players robot: place-blue remove-blue
-players human: place-red remove-red
-first human
-define occupied(c) := blue(c) | red(c)
-define adj := forall a, b in cell: neighbour(a, b) -> !(occupied(a) & occupied(b))
-robot: G F adj
-"""
-
-
-def _row(tmp_path: Path, cells: int) -> tuple[str, str]:
-    names = " ".join(f"c{i}" for i in range(cells))
-    problem = tmp_path / "row.pddl"
-    problem.write_text(
-        f"(define (problem row) (:domain gridworld) (:objects {names} - cell)"
-        " (:init (neighbour c0 c1)) (:goal (and)))\n"
-    )
-    task = tmp_path / "row.ltl"
-    task.write_text(TASK)
-    return str(problem), str(task)
-
 
 def test_a_quantifier_beyond_the_budget_stops_grounding_at_once(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    problem, task = _row(tmp_path, 109)
+    problem, task = row_gridworld(tmp_path, 109)
     out = tmp_path / "out.json"
     argv = ["compile", str(GRID / "domain.pddl"), problem, task, "--max-states", "1000",
             "-o", str(out)]

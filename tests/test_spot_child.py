@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from row_grid import row_gridworld
 
 pytest.importorskip("spot")
 
@@ -75,15 +76,6 @@ def test_ltl_timeout_option_is_checked(value: str, capsys: pytest.CaptureFixture
 
 # -- signals, on Linux (where /proc tells who the child is) -----------------------------
 
-SLOW_TASK = """players robot: place-blue remove-blue
-players human: place-red remove-red
-first human
-define occupied(c) := blue(c) | red(c)
-define adj := forall a, b in cell: neighbour(a, b) -> !(occupied(a) & occupied(b))
-robot: G F adj
-"""
-
-
 def _children(pid: int) -> list[int]:
     found = []
     for entry in os.listdir("/proc"):
@@ -112,14 +104,7 @@ def _alive(pid: int) -> bool:
 def test_the_child_dies_with_hrli(name: str, code: int, tmp_path: Path) -> None:
     # A 40-cell row grounds for seconds (the quantifier of 'adj' over cell
     # pairs), long enough to signal hrli mid-grounding with Spot's child alive.
-    cells = " ".join(f"c{i}" for i in range(40))
-    problem = tmp_path / "p.pddl"
-    problem.write_text(
-        f"(define (problem row) (:domain gridworld) (:objects {cells} - cell)"
-        " (:init (neighbour c0 c1)) (:goal (and)))\n"
-    )
-    task = tmp_path / "t.ltl"
-    task.write_text(SLOW_TASK)
+    problem, task = row_gridworld(tmp_path, 40)
     proc = subprocess.Popen(
         [
             sys.executable,
