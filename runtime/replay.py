@@ -168,8 +168,9 @@ def controller_from_header(t: Templates, header: Mapping[str, Any]) -> Controlle
     seed = header.get("seed", 0)
     if not (_is_int(seed) or isinstance(seed, str)):
         raise HrliError(f"log header: `seed` = {seed!r} is not an integer or a string")
-    window = _option(header, "window", 100, lambda w: w is None or (_is_int(w) and w >= 1),
-                     "a positive number of human moves or null")
+    window = _option(header, "window", 100,
+                     lambda w: w is None or (_is_int(w) and 1 <= w <= 1 << 32),
+                     "a positive number of human moves (at most 2^32) or null")
     progress = _option(header, "progress", 0.0,
                        lambda p: _is_prob(p) and p < 1.0, "a number in [0, 1)")
     return Controller(
@@ -200,6 +201,8 @@ def soup_from_header(header: Mapping[str, Any]) -> SoupSpec | None:
 def _differs(logged: Any, recomputed: Any) -> bool:
     if isinstance(recomputed, float) or isinstance(logged, float):
         if not isinstance(logged, (int, float)) or isinstance(logged, bool):
+            return True
+        if not isinstance(recomputed, (int, float)):  # a logged number where none is due
             return True
         return not math.isclose(float(logged), float(recomputed), rel_tol=0, abs_tol=1e-6)
     if isinstance(recomputed, tuple):

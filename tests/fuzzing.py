@@ -437,6 +437,10 @@ def save_failure(outcome: Outcome) -> Path:
     suffix = Path(outcome.case.path).suffix
     target = SAVED / f"{outcome.case.kind}-{mode}-{digest}{suffix}"
     target.write_bytes(data)
+    if outcome.case.kind == "log":
+        # Replay looks for the templates files the log names beside it.
+        for templates in Path(outcome.case.path).parent.glob("templates-*.json"):
+            shutil.copy(templates, SAVED / templates.name)
     return target
 
 
