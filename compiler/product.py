@@ -33,17 +33,28 @@ class GraphLike(Protocol):
     """What the product needs of a :class:`hrli.compiler.state_graph.StateGraph`."""
 
     @property
-    def owner(self) -> npt.NDArray[np.int8]: ...
+    def owner(self) -> npt.NDArray[np.int8]:
+        """The player to move in each state (0 robot, 1 human)."""
+
     @property
-    def offsets(self) -> IntArray: ...
+    def offsets(self) -> IntArray:
+        """CSR offsets of the out-edges of each state."""
+
     @property
-    def targets(self) -> IntArray: ...
+    def targets(self) -> IntArray:
+        """CSR targets: the state each edge leads to."""
+
     @property
-    def propositions(self) -> tuple[str, ...]: ...
+    def propositions(self) -> tuple[str, ...]:
+        """The task's proposition names, in label column order."""
+
     @property
-    def labels(self) -> npt.NDArray[np.bool_]: ...
+    def labels(self) -> npt.NDArray[np.bool_]:
+        """``labels[s, i]``: proposition ``i`` holds in state ``s`` (the label L(s))."""
+
     @property
-    def initial(self) -> int: ...
+    def initial(self) -> int:
+        """The initial state."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,18 +79,21 @@ class Product:
 
     @property
     def state(self) -> IntArray:
+        """``state[v]``: the domain state of vertex ``v``."""
         if self._state is None:
             return np.arange(self.game.n, dtype=np.int64)
         return self._state
 
     @property
     def automaton_state(self) -> IntArray:
+        """``automaton_state[v]``: the automaton state of vertex ``v``."""
         if self._automaton_state is None:
             return np.full(self.game.n, self.automaton_initial, dtype=np.int64)
         return self._automaton_state
 
     @property
     def domain_edge(self) -> IntArray:
+        """``domain_edge[e]``: the domain edge game edge ``e`` comes from."""
         if self._domain_edge is None:
             return np.arange(self.game.m, dtype=np.int64)
         return self._domain_edge

@@ -68,6 +68,7 @@ class CompileResult:
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Sizes of every stage and the seconds each took, as ``--stats`` prints them."""
         return {
             "states": int(self.graph.n_states),
             "domain_edges": int(self.graph.n_edges),
@@ -82,6 +83,9 @@ class CompileResult:
         }
 
     def document(self, timings: bool = True) -> dict[str, Any]:
+        """The templates document of docs/format.md, as a dict (``timings=False`` leaves the stage
+        times out).
+        """
         from hrli.compiler.export import templates_document
 
         return templates_document(
@@ -117,6 +121,9 @@ class CompileResult:
         )
 
     def to_json(self, timings: bool = True) -> str:
+        """The templates file as text: sorted keys, deterministic (``timings=False`` for
+        byte-identical output).
+        """
         from hrli.compiler.export import dumps
 
         return dumps(self.document(timings))
@@ -277,6 +284,7 @@ def compile_files(
     objective: str = "robot",
     dead_end: str = "wait",
     max_states: int = 5_000_000,
+    max_ground: int | None = None,
     ltl_timeout: float = 60.0,
     progress: bool | None = None,
     on_warning: Callable[[Any], None] | None = None,
@@ -342,7 +350,7 @@ def compile_files(
             with timer.stage("ground", display=False):
                 graph = _ground_within(
                     build_state_graph, available, domain, problem, task, dead_end=dead_end,
-                    max_states=max_states, progress=progress,
+                    max_states=max_states, progress=progress, max_ground=max_ground,
                 )
             with timer.stage("automaton"):
                 automaton = pending.result()
