@@ -83,7 +83,7 @@ from hrli.errors import (
     SourceError,
     SourcePos,
     UnsupportedFeatureError,
-    suggest,
+    did_you_mean,
 )
 
 __all__ = [
@@ -247,12 +247,11 @@ class _Builder(Transformer[Token, Any]):
         for tok in c[1:]:
             key = _lower(tok)
             if key not in KNOWN_REQUIREMENTS:
-                near = suggest(key, KNOWN_REQUIREMENTS)
                 raise self._error(
                     PDDLSemanticError,
                     f"unknown requirement '{tok}'",
                     self._p(tok),
-                    hint=f"did you mean '{near}'?" if near else None,
+                    hint=did_you_mean(key, KNOWN_REQUIREMENTS),
                 )
             if key not in keys:
                 keys.append(key)
@@ -594,7 +593,33 @@ def _source_line(text: str, line: int) -> str | None:
     return lines[line - 1] if line <= len(lines) else None
 
 
+#: Longest name (or number) a PDDL file may use.  The templates file of
+#: format version 1 repeats names on every edge (the action and its
+#: arguments) and in every state (its atoms), so its size is a name's length
+#: times the size of the game: a 100 KB object name made a 1.3 GB file of a
+#: small game.  No planning benchmark comes near this limit (IPC names are
+#: under 50 characters).
+MAX_NAME_LENGTH = 256
+_LONG_TOKEN = re.compile(r"[^\s();]{" + str(MAX_NAME_LENGTH + 1) + ",}")
+
+
+def _check_token_lengths(text: str, file: str) -> None:
+    for m in _LONG_TOKEN.finditer(text):
+        line_start = text.rfind("\n", 0, m.start()) + 1
+        if ";" in text[line_start : m.start()]:
+            continue  # inside a comment
+        line = text.count("\n", 0, m.start()) + 1
+        raise PDDLSyntaxError(
+            f"a name of {len(m.group()):,} characters; hrli's limit is {MAX_NAME_LENGTH}",
+            SourcePos(file, line, m.start() - line_start + 1),
+            source_line=_source_line(text, line),
+            hint="names are repeated on every edge and state of the templates file; "
+            "use a shorter name",
+        )
+
+
 def _parse(text: str, file: str, start: str) -> Any:
+    _check_token_lengths(text, file)
     lark, builder = _parser()
     with _LOCK:  # the embedded transformer carries the file name of this parse
         builder.file, builder.text = file, text
@@ -739,7 +764,7 @@ def _expected_hint(expected: Iterable[str], lark: Lark, got: str | None = None) 
     if not words:
         return None
     keywords = [w.strip("'") for w in words if w.startswith("'")]
-    near = suggest(got.lower(), keywords) if got else None
+    near = did_you_mean(got.lower(), keywords) if got else None
     if len(words) > 8:
         words = words[:8] + ["…"]
     text = (
@@ -747,7 +772,7 @@ def _expected_hint(expected: Iterable[str], lark: Lark, got: str | None = None) 
         if len(words) == 1
         else ("expected " + ", ".join(words[:-1]) + " or " + words[-1])
     )
-    return text + (f"; did you mean '{near}'?" if near else "")
+    return text + (f"; {near}" if near else "")
 
 
 def _breadcrumb(text: str, offset: int) -> str:

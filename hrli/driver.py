@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hrli import progress as progress_display
-from hrli.errors import HrliError
+from hrli.errors import HrliError, SourceError, SourcePos
 
 
 class Timer:
@@ -68,6 +68,7 @@ class CompileResult:
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Sizes of every stage and the seconds each took, as ``--stats`` prints them."""
         return {
             "states": int(self.graph.n_states),
             "domain_edges": int(self.graph.n_edges),
@@ -82,6 +83,9 @@ class CompileResult:
         }
 
     def document(self, timings: bool = True) -> dict[str, Any]:
+        """The templates document of docs/format.md, as a dict (``timings=False`` leaves the stage
+        times out).
+        """
         from hrli.compiler.export import templates_document
 
         return templates_document(
@@ -95,7 +99,31 @@ class CompileResult:
             timings=self.timings if timings else None,
         )
 
+    def write(self, path: str, *, binary: bool, timings: bool = True) -> None:
+        """Write the templates file: JSON (docs/format.md) or its binary encoding."""
+        if not binary:
+            from hrli.compiler.export import dumps, write_atomic
+
+            write_atomic(path, dumps(self.document(timings)))
+            return
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(
+            path,
+            self.game,
+            self.templates,
+            source=self.source,
+            objective=self.objective,
+            domain=binary_domain(self.graph, self.product),
+            automaton=self.automaton,
+            stats=self.stats,
+            timings=self.timings if timings else None,
+        )
+
     def to_json(self, timings: bool = True) -> str:
+        """The templates file as text: sorted keys, deterministic (``timings=False`` for
+        byte-identical output).
+        """
         from hrli.compiler.export import dumps
 
         return dumps(self.document(timings))
@@ -121,6 +149,50 @@ def _domain_view(result: CompileResult) -> Any:
         state_label=label,
         vertex_state=product.state,
         vertex_automaton_state=product.automaton_state,
+        edge_action=edge_action,
+    )
+
+
+def binary_domain(graph: Any, product: Any) -> Any:
+    """The domain side of the binary encoding, as arrays (see ``BinaryDomain``)."""
+    from hrli.compiler.export import BinaryDomain
+
+    n = graph.n_states
+    names = list(graph.fluents) + list(graph.derived)
+    order = np.argsort(np.array(names, dtype=object), kind="stable")
+    n_fluents = len(graph.fluents)
+    bits = np.ascontiguousarray(graph.bits, dtype="<u8").view(np.uint8).reshape(n, -1)
+    width = (len(names) + 7) // 8
+    if not graph.derived and bool(np.all(order == np.arange(len(names)))):
+        # Fluents already in name order: the bitset rows are the packed matrix.
+        packed = bits[:, :width]
+    else:
+        packed = np.zeros((n, width), dtype=np.uint8)
+        step = 1 << 18
+        for lo in range(0, n, step):
+            rows = np.unpackbits(bits[lo : lo + step], axis=1, bitorder="little")
+            matrix = rows[:, :n_fluents].astype(bool)
+            if graph.derived:
+                matrix = np.concatenate(
+                    [matrix, graph.derived_values(graph.bits[lo : lo + step])], axis=1
+                )
+            packed[lo : lo + step] = np.packbits(matrix[:, order], axis=1, bitorder="little")
+    labels = np.packbits(np.asarray(graph.labels, dtype=bool), axis=1, bitorder="little")
+    label = np.zeros(n, dtype=np.uint64)
+    for byte in range(labels.shape[1]):
+        label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
+    edge_action = np.asarray(graph.edge_action)
+    if not product.identity:
+        edge_action = edge_action[product.domain_edge]
+    return BinaryDomain(
+        propositions=tuple(graph.propositions),
+        atoms=tuple(np.array(names, dtype=object)[order].tolist()),
+        state_atoms=packed,
+        state_owner=np.asarray(graph.owner),
+        state_label=label,
+        vertex_state=None if product.identity else product.state,
+        vertex_automaton_state=None if product.identity else product.automaton_state,
+        actions=tuple(graph.actions),
         edge_action=edge_action,
     )
 
@@ -165,18 +237,31 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     task: str | None = None
     for p in paths:
         text = read_source(p, "input file")
-        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
+        content = _COMMENTS.sub("", text)
+        if not content.strip():
+            raise SourceError("the file holds nothing but comments", SourcePos(p, 1, 1))
+        if _first_token(text) == "(" or _DEFINE.search(content):
             pddl.append(p)
         elif task is None:
             task = p
         else:
-            raise HrliError(f"two task files given: {task} and {p}")
+            raise SourceError(
+                f"two task files given: {task} and this one",
+                SourcePos(p, 1, 1),
+                hint="a PDDL domain or problem starts with '(define'; if one of the two is "
+                "PDDL, its beginning is damaged",
+            )
     if not pddl:
         raise HrliError(
             "no PDDL file given (expected a domain and a problem, or one file with both)"
         )
     if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
+        raise SourceError(
+            f"too many PDDL files: {', '.join(pddl[:2])} and this one",
+            SourcePos(pddl[2], 1, 1),
+            hint="give a domain and a problem (or one file with both) and the task file; "
+            "a task file does not start with '('",
+        )
     return pddl, task
 
 
@@ -199,11 +284,13 @@ def compile_files(
     objective: str = "robot",
     dead_end: str = "wait",
     max_states: int = 5_000_000,
+    max_ground: int | None = None,
     ltl_timeout: float = 60.0,
     progress: bool | None = None,
     on_warning: Callable[[Any], None] | None = None,
     backend: str = "explicit",
     variable_order: str = "object",
+    max_memory: float | None = None,
 ) -> Any:
     """Compile PDDL + task files into the template pair.
 
@@ -216,6 +303,9 @@ def compile_files(
     :class:`hrli.symbolic_result.SymbolicCompileResult`; ``variable_order``
     is its BDD order heuristic) or ``"auto"`` (symbolic when the explicit
     engine's memory estimate exceeds the memory available; docs/symbolic.md).
+    ``max_memory`` (GiB, default the memory available now) is what the
+    explicit stages' estimates (:mod:`hrli.compiler.budget`) are checked
+    against before each starts.
     """
     from hrli.compiler.automaton import Translator, check_timeout
     from hrli.compiler.ground import build_state_graph
@@ -256,10 +346,11 @@ def compile_files(
             with timer.stage("automaton"):
                 automaton = pending.result()
         else:
+            available = memory_limit(max_memory)
             with timer.stage("ground", display=False):
-                graph = build_state_graph(
-                    domain, problem, task, dead_end=dead_end, max_states=max_states,
-                    progress=progress,
+                graph = _ground_within(
+                    build_state_graph, available, domain, problem, task, dead_end=dead_end,
+                    max_states=max_states, progress=progress, max_ground=max_ground,
                 )
             with timer.stage("automaton"):
                 automaton = pending.result()
@@ -268,6 +359,10 @@ def compile_files(
             domain, problem, task, automaton, objective=objective, dead_end=dead_end,
             source=source, timer=timer, order=variable_order, symbolic_domain=symbolic_domain,
         )
+    from hrli.compiler import budget
+
+    budget.check("product" if automaton.n_states == 1 else "product-copy",
+                 graph.n_states, graph.n_edges, available)
     with timer.stage("product"):
         product = build_product(graph, automaton, getattr(graph, "lose", None))
         game = product.game
@@ -282,6 +377,7 @@ def compile_files(
                 game.targets,
                 game.initial,
             )
+    budget.check("solve", game.n, game.m, available)
     with timer.stage("solve"):
         pair = synthesize(game)
     return CompileResult(
@@ -297,6 +393,36 @@ def compile_files(
         source,
         timer.seconds,
     )
+
+
+def memory_limit(max_memory: float | None) -> int:
+    """Bytes the explicit stages may use: ``max_memory`` GiB, else what is available now."""
+    if max_memory is not None:
+        if max_memory <= 0:
+            raise HrliError("--max-memory must be a positive number of GiB")
+        return int(max_memory * 2**30)
+    from hrli.symbolic_result import available_memory
+
+    return available_memory()
+
+
+def _ground_within(build: Callable[..., Any], available: int, *args: Any, max_states: int,
+                   **kwargs: Any) -> Any:
+    """Ground with the state limit lowered to what the later stages can hold."""
+    from hrli.compiler import budget
+    from hrli.errors import LimitExceeded
+
+    cap = budget.state_limit(max_states, available)
+    try:
+        return build(*args, max_states=cap, **kwargs)
+    except LimitExceeded as exc:
+        if cap >= max_states:
+            raise
+        raise LimitExceeded(
+            f"stopped exploring at {cap:,} states: the later stages would not fit in the "
+            f"{available / 2**30:.2f} GiB available (about {budget.per_state():,.0f} bytes "
+            f"per state); raise --max-memory, or free memory ({exc})"
+        ) from None
 
 
 def compile_symbolic(
