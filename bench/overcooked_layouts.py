@@ -2,7 +2,10 @@
 
 Each layout's three Table I tasks are compiled in a fresh process (peak RSS
 is that compile's alone, read with ``os.wait4``), then the templates file is
-verified.  The baseline, measured in the same run, is the hand-written
+verified; then one run of 500 moves (the incompatible recipes, both cooks
+goal-directed) is played in Overcooked-AI's simulator with every tick read
+back (``hrli overcooked run``; needs hrli[overcooked]; ``--no-run`` skips
+it).  The baseline, measured in the same run, is the hand-written
 cramped room (``domains/overcooked``, identical recipes); every row prints
 its compile time and peak memory as a ratio to it.  The paper reports one
 kitchen of about 68,000 states compiled in about 3 minutes.
@@ -73,10 +76,25 @@ def one(name: str, files: list[str], work: Path) -> dict[str, Any]:
     return row
 
 
+def simulator_run(layout: str) -> str:
+    """500 moves in Overcooked-AI's simulator; "ok (N ticks, K soups)" when every tick matched."""
+    code, wall, _, out = measured([*HRLI, "overcooked", "run", layout, "incompatible",
+                                   "--moves", "500", "--progress", "0.9",
+                                   "--human-progress", "0.9", "--seed", "1"])
+    if code != 0:
+        print(out, file=sys.stderr)
+        return f"FAILED ({code})"
+    ticks = next(line for line in out.splitlines() if line.startswith("moves "))
+    soups = next(line for line in out.splitlines() if line.startswith("soups "))
+    return (f"ok: {ticks.split(',')[1].strip()}, {soups.split(' (')[0]}, "
+            f"{wall:.1f} s")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", choices=LAYOUTS, help="layouts (repeatable)")
     ap.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    ap.add_argument("--no-run", action="store_true", help="skip the 500-move simulator runs")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="hrli-bench-") as tmp:
@@ -88,6 +106,8 @@ def main() -> int:
         for layout in args.only or LAYOUTS:
             for scenario in SCENARIOS:
                 rows.append(one(f"{layout}:{scenario}", [f"{layout}:{scenario}"], work))
+            if not args.no_run:
+                rows[-2]["run"] = simulator_run(layout)
     head = ("layout:task", "states", "edges", "compile s", "× base", "peak MB", "× base",
             "templates MB", "verify", "verify s")
     print(" | ".join(head))
@@ -97,10 +117,14 @@ def main() -> int:
             f"{r['compile_s'] / base['compile_s']:.2f}", r["peak_mb"],
             f"{r['peak_mb'] / base['peak_mb']:.2f}", r["templates_mb"], r["verify"],
             r["verify_s"])))
+    for r in rows:
+        if "run" in r:
+            print(f"{r['name'].split(':')[0]}: 500 moves in the simulator: {r['run']}")
     print("paper: one kitchen, about 68,000 states, about 3 minutes")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
-    return 0 if all(r["verify"] == "ok" for r in rows) else 1
+    ok = all(r["verify"] == "ok" and r.get("run", "ok").startswith("ok") for r in rows)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -366,7 +366,13 @@ class OvercookedBridge:
                 if k not in ("grid", "start_all_orders", "start_bonus_orders")}
         base["start_all_orders"] = ONION_ORDERS
         base["start_bonus_orders"] = []
-        self.mdp = mdp_module.OvercookedGridworld.from_grid(self.grid, base)
+        try:
+            self.mdp = mdp_module.OvercookedGridworld.from_grid(self.grid, base)
+        except (AssertionError, ValueError, TypeError) as exc:
+            # Overcooked-AI checks the grid and the recipe parameters (e.g. onion_value
+            # without tomato_value) with assertions and ValueErrors of its own.
+            reason = str(exc) or type(exc).__name__
+            raise HrliError(f"Overcooked-AI refuses the layout: {reason}") from None
         self._recipe_class = mdp_module.Recipe
         self.kitchen = Kitchen.from_atoms(ctrl.state, self.grid)
         self.state = self.mdp.get_standard_start_state()

@@ -193,3 +193,11 @@ def test_experiment_in_the_simulator(tmp_path: Path) -> None:
     assert sorted(r["variant"] for r in rows) == ["adaptive", "no-feedback", "non-adaptive"]
     assert all(r["scenario"] == "identical" and int(r["moves"]) <= 60 for r in rows)
     assert (out / "summary.csv").exists() and (out / "fig_overcooked_identical.png").exists()
+
+
+def test_parameters_the_simulator_refuses_are_a_user_error(cramped: dict[str, Any]) -> None:
+    layout = oa.bundled_layout("cramped_room")
+    ctrl = hrli.Controller(cramped["robot"], alpha=0.05, seed=1)
+    # Overcooked-AI wants onion_value and tomato_value together
+    with pytest.raises(HrliError, match="Overcooked-AI refuses the layout: Must specify both"):
+        OvercookedBridge(ctrl, layout.grid, UniformHuman(1), params={"onion_value": 3})
