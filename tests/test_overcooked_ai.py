@@ -91,6 +91,17 @@ def test_the_automatic_abstraction_stays_within_the_budget() -> None:
         m = oa.model(oa.bundled_layout(name))
         assert m.estimated_states() <= oa.STATE_BUDGET, name
         assert len(m.pots) >= 1
+    # asymmetric advantages: the cooks' halves meet only at the two pots, so no counter is
+    # needed for a handover and the counter goes before any pot: 2 turns x 7·7 placements x
+    # 6² hands x 7² pots = 172,872 estimated states
+    asym = oa.model(oa.bundled_layout("asymmetric_advantages"))
+    assert asym.pots == ((4, 2), (4, 3)) and asym.counters == ()
+    assert asym.estimated_states() == 172_872
+    # counter circuit: 14 shared cells; even without a counter two pots estimate
+    # 2 x 182 x 36 x 49 = 642,096 > 250,000, so one pot, the first in reading order
+    circuit = oa.model(oa.bundled_layout("counter_circuit"))
+    assert circuit.pots == ((3, 0),) and circuit.counters == ()
+    assert oa.estimated_states(circuit.layout, 2, 0) == 642_096
     # more room, more kept: every pot and a counter of the coordination ring
     ring = oa.model(oa.bundled_layout("coordination_ring"), budget=10**7)
     assert len(ring.pots) == 2 and ring.counters == ((2, 2),)
