@@ -374,6 +374,10 @@ def write_array_file(
 def is_array_file(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` starts with :data:`ARRAY_MAGIC` (a regular file that can be read)."""
     try:
+        # Never open anything but a regular file: opening a FIFO blocks until
+        # someone writes to it, and a device may never end.
+        if not stat.S_ISREG(os.stat(os.fspath(path)).st_mode):
+            return False
         with open(os.fspath(path), "rb") as handle:
             return handle.read(len(ARRAY_MAGIC)) == ARRAY_MAGIC
     except OSError:

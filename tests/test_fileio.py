@@ -207,3 +207,14 @@ def test_solve_output_onto_a_fifo(tmp_path: Path) -> None:
     assert main(["solve", str(game), "-o", str(fifo)]) in (0, 1)
     thread.join(timeout=10)
     assert got and got[0].startswith(b"{") and stat.S_ISFIFO(fifo.stat().st_mode)
+
+
+def test_is_array_file_never_opens_a_fifo(tmp_path: Path) -> None:
+    # A templates path naming a FIFO made the loaders block forever in open();
+    # found by tests/test_replay.py, whose forged log names one.
+    from hrli.fileio import is_array_file
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    assert is_array_file(fifo) is False
+    assert is_array_file("/dev/zero") is False
