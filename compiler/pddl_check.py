@@ -20,10 +20,10 @@ offending token and with the nearest known name as a hint:
   problem are checked together: a problem may declare extra requirements and
   its goal may use features the domain's actions do not.
 
-The policy for requirement flags that IPC files omit is in ``docs/pddl.md``:
-the flags that corpus domains use undeclared (``_LENIENT`` below) are
-*warnings*, every other missing flag is an error.  ``strict=True`` makes every
-warning an error.
+The policy for requirement flags is in ``docs/pddl.md``: a flag that is used
+but not declared is inferred, with a *warning* naming the first use (as Fast
+Downward does; IPC files and the PDDL that unified-planning writes omit
+flags), and ``strict=True`` makes every warning an error.
 """
 
 from __future__ import annotations
@@ -79,29 +79,6 @@ REQUIREMENT_IMPLIES: dict[str, tuple[str, ...]] = {
     ":fluents": (":numeric-fluents", ":object-fluents"),
     ":timed-initial-literals": (":durative-actions",),
 }
-
-# Flags whose omission is a warning, not an error (docs/pddl.md, "Requirement
-# check"): IPC benchmark domains in the corpus use each of them undeclared,
-# and the corpus must load.  The domains that force each entry:
-#   :action-costs                        floortile-*11 (total-cost)
-#   :equality                            settlers-*18, snake-*18
-#   :negative-preconditions              tidybot-*, petri-net-alignment-* (goal)
-#   :derived-predicates, :existential-preconditions, :universal-preconditions,
-#   :disjunctive-preconditions           philosophers (IPC-2004, declares only
-#                                        :equality :typing but uses ADL)
-# Every other flag (:typing, :conditional-effects, :numeric-fluents, …) is an
-# error.
-_LENIENT = frozenset(
-    {
-        ":action-costs",
-        ":equality",
-        ":negative-preconditions",
-        ":derived-predicates",
-        ":existential-preconditions",
-        ":universal-preconditions",
-        ":disjunctive-preconditions",
-    }
-)
 
 # Requirements that license numeric bookkeeping.
 _NUMERIC = (":action-costs", ":numeric-fluents", ":fluents")
@@ -620,12 +597,12 @@ class _Checker:
                 continue  # (not <GD>) of :disjunctive-preconditions covers literals
             if flag == ":action-costs" and any(f in self.declared for f in _NUMERIC):
                 continue
-            message = f"{what} needs the requirement '{flag}', which is not declared"
-            hint = f"add {flag} to (:requirements …)"
-            if flag in _LENIENT:
-                self.warn(message, pos, hint)
-            else:
-                raise self.error(message, pos, hint)
+            # Inferred, as Fast Downward does: the use says what the domain needs.
+            self.warn(
+                f"{what} needs the requirement '{flag}', which is not declared",
+                pos,
+                f"add {flag} to (:requirements …)",
+            )
 
 
 def _is_total_cost(name: str, args: tuple[object, ...]) -> bool:

@@ -342,54 +342,6 @@ CASES = [
         hint="write (:domain blocks)",
         in_problem=True,
     ),
-    # ------------------------------------------------------------ requirements (errors)
-    Case(
-        "when-without-conditional-effects",
-        "(free ?h)\n",
-        "(when (clear ?x) (free ?h))\n",
-        PDDLSemanticError,
-        11,
-        "when",
-        "'when' needs the requirement ':conditional-effects'",
-        hint="add :conditional-effects to (:requirements …)",
-    ),
-    Case(
-        "forall-effect-without-conditional-effects",
-        "(free ?h)\n",
-        "(forall (?b - block) (not (clear ?b)))\n",
-        PDDLSemanticError,
-        11,
-        "forall",
-        "'forall' in an effect needs the requirement ':conditional-effects'",
-    ),
-    Case(
-        "numeric-comparison-without-fluents",
-        "(clear ?y) (not",
-        "(> (total-cost) 2) (not",
-        PDDLSemanticError,
-        10,
-        ">",
-        "a numeric comparison in a precondition needs the requirement ':numeric-fluents'",
-    ),
-    Case(
-        "numeric-effect-without-fluents",
-        "(increase (total-cost) 1)",
-        "(assign (total-cost) 1)",
-        PDDLSemanticError,
-        12,
-        "assign",
-        "the numeric effect 'assign' needs the requirement ':numeric-fluents'",
-    ),
-    Case(
-        "types-without-typing",
-        " :typing",
-        "",
-        PDDLSemanticError,
-        3,
-        "block hand",
-        "'(:types' needs the requirement ':typing'",
-        hint="add :typing to (:requirements …)",
-    ),
     # ------------------------------------------------------------ other semantic errors
     Case(
         "type-cycle",
@@ -478,7 +430,49 @@ def test_malformed_input(case: Case, tmp_path: Path) -> None:
 
 # ---------------------------------------------------------------- warnings (lenient flags)
 
+# Every undeclared requirement is inferred with a warning (as Fast Downward does), and
+# is an error under strict=True.
 LENIENT = [
+    (
+        "when-without-conditional-effects",
+        "(free ?h)\n",
+        "(when (clear ?x) (free ?h))\n",
+        11,
+        "when",
+        "'when' needs the requirement ':conditional-effects'",
+    ),
+    (
+        "forall-effect-without-conditional-effects",
+        "(free ?h)\n",
+        "(forall (?b - block) (not (clear ?b)))\n",
+        11,
+        "forall",
+        "'forall' in an effect needs the requirement ':conditional-effects'",
+    ),
+    (
+        "numeric-comparison-without-fluents",
+        "(clear ?y) (not",
+        "(> (total-cost) 2) (not",
+        10,
+        ">",
+        "a numeric comparison in a precondition needs the requirement ':numeric-fluents'",
+    ),
+    (
+        "numeric-effect-without-fluents",
+        "(increase (total-cost) 1)",
+        "(assign (total-cost) 1)",
+        12,
+        "assign",
+        "the numeric effect 'assign' needs the requirement ':numeric-fluents'",
+    ),
+    (
+        "types-without-typing",
+        " :typing",
+        "",
+        3,
+        "block hand",
+        "'(:types' needs the requirement ':typing'",
+    ),
     (
         "not-without-negative-preconditions",
         " :negative-preconditions",
