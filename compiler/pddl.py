@@ -655,34 +655,53 @@ def load_pddl(
 
     Accepts one file holding both ``define`` forms, or a domain file and a
     problem file in either order (each file's content decides what it is).
-    Runs :func:`hrli.compiler.pddl_check.check` on the pair, which raises
-    :class:`PDDLSemanticError` on the first error.  Sloppiness of the kind
-    found in IPC files (docs/pddl.md) is reported as :class:`PDDLWarning`:
-    to ``on_warning`` if given (a CLI prints ``str(warning)``), else through
-    :mod:`warnings`; ``strict=True`` makes it an error.  An unreadable file is
-    an :class:`HrliError` naming the file.
+    See :func:`load_pddl_texts`; an unreadable file is an
+    :class:`HrliError` naming the file.
     """
     if not 1 <= len(paths) <= 2:
         raise HrliError(
             f"expected a domain and a problem file (one or two paths), got {len(paths)}"
         )
-    texts = {path: _read(path) for path in dict.fromkeys(paths)}
+    return load_pddl_texts(
+        [(path, _read(path)) for path in dict.fromkeys(paths)],
+        strict=strict,
+        on_warning=on_warning,
+    )
+
+
+def load_pddl_texts(
+    texts: Iterable[tuple[str, str]],
+    *,
+    strict: bool = False,
+    on_warning: Callable[[PDDLWarning], None] | None = None,
+) -> tuple[Domain, Problem]:
+    """Parse and check a domain and a problem given as ``(name, text)`` pairs.
+
+    One text may hold both ``define`` forms; ``name`` is what messages call
+    the text (a path, or ``<domain>``).  Runs
+    :func:`hrli.compiler.pddl_check.check` on the pair, which raises
+    :class:`PDDLSemanticError` on the first error.  Sloppiness of the kind
+    found in IPC files (docs/pddl.md) is reported as :class:`PDDLWarning`:
+    to ``on_warning`` if given (a CLI prints ``str(warning)``), else through
+    :mod:`warnings`; ``strict=True`` makes it an error.
+    """
+    sources = dict(texts)
     domains: list[tuple[Domain, str]] = []
     problems: list[tuple[Problem, str]] = []
-    for path, text in texts.items():
+    for path, text in sources.items():
         for item in parse_pddl(text, path):
             if isinstance(item, Domain):
                 domains.append((item, path))
             else:
                 problems.append((item, path))
-    where = " and ".join(f"'{p}'" for p in texts)
+    where = " and ".join(f"'{p}'" for p in sources)
     if len(domains) != 1 or len(problems) != 1:
         raise HrliError(
             f"{where} must hold exactly one domain and one problem "
             f"(found {len(domains)} domain(s) and {len(problems)} problem(s))"
         )
     domain, problem = domains[0][0], problems[0][0]
-    for warning in check(domain, problem, sources=texts, strict=strict):
+    for warning in check(domain, problem, sources=sources, strict=strict):
         if on_warning is not None:
             on_warning(warning)
         else:

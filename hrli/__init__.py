@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:
-    from hrli.driver import CompileResult
+    from hrli.driver import CompileOptions, CompileResult
     from hrli.errors import HrliError
     from hrli.runtime.controller import (
         Controller,
@@ -45,6 +45,7 @@ _LAZY = {
     "ActionNotAvailable": "hrli.runtime.tracker",
     "HrliError": "hrli.errors",
     "CompileResult": "hrli.driver",
+    "CompileOptions": "hrli.driver",
 }
 
 
@@ -58,14 +59,39 @@ def __getattr__(name: str) -> Any:
 
 
 def compile(*paths: str, **options: Any) -> CompileResult:  # noqa: A001 - the library's verb
-    """Run the whole pipeline on files; see :func:`hrli.driver.compile_files`."""
+    """Run the whole pipeline on files; see :func:`hrli.driver.compile_files`.
+
+    ``paths``: the domain and problem (or one file with both) and the task;
+    ``objective`` (``"robot"``, or ``"human"`` with roles swapped) and the
+    options of :class:`hrli.driver.CompileOptions` as keywords.
+    """
     from hrli.driver import compile_files
 
     return compile_files(*paths, **options)
 
 
+def compile_text(
+    domain: str, problem: str | None, task: str, **options: Any
+) -> CompileResult:
+    """:func:`compile` on strings; errors name ``<domain>``, ``<problem>``, ``<task>``.
+
+    See :func:`hrli.driver.compile_text` (``names`` renames the three texts).
+    """
+    from hrli.driver import compile_text as compile_strings
+
+    return compile_strings(domain, problem, task, **options)
+
+
+def compile_up(problem: Any, task: str, **options: Any) -> CompileResult:
+    """Compile a unified-planning ``Problem`` with a task text (:func:`hrli.driver.compile_up`)."""
+    from hrli.driver import compile_up as compile_problem
+
+    return compile_problem(problem, task, **options)
+
+
 __all__ = [
     "ActionNotAvailable",
+    "CompileOptions",
     "CompileResult",
     "Controller",
     "HrliError",
@@ -76,5 +102,7 @@ __all__ = [
     "Violation",
     "__version__",
     "compile",
+    "compile_text",
+    "compile_up",
     "load",
 ]

@@ -18,9 +18,13 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hrli import __version__
 from hrli.errors import HrliError
+
+if TYPE_CHECKING:
+    from hrli.driver import Compilation, CompileOptions, CompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -29,13 +33,17 @@ class _Parser(argparse.ArgumentParser):
     """argparse exits 2 on usage errors, which is our user-error code already."""
 
 
-def _compile_arguments(p: argparse.ArgumentParser) -> None:
+def _compile_arguments(p: argparse.ArgumentParser, *, dump: bool = False) -> None:
+    """The flags of ``hrli compile``; ``hrli dump`` takes the files and every pipeline option."""
     p.add_argument(
         "files",
         nargs="+",
         metavar="FILE",
         help="domain.pddl and problem.pddl (or one file with both), then task.ltl",
     )
+    _pipeline_arguments(p)
+    if dump:
+        return
     p.add_argument(
         "-o",
         "--output",
@@ -53,6 +61,22 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="print statistics as JSON on stdout (without a task file: explore the "
         "classical one-player state space)",
     )
+    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
+    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave timings out of the JSON (byte-identical output across runs)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+
+
+def _pipeline_arguments(p: argparse.ArgumentParser, *, objective: bool = True) -> None:
+    """The options of every pipeline stage (hrli.driver.CompileOptions).
+
+    ``hrli compile`` and ``hrli dump`` choose the objective; ``simulate``,
+    ``play`` and ``experiment`` compile both.
+    """
     p.add_argument(
         "--dead-end",
         choices=("wait", "error", "lose"),
@@ -73,20 +97,18 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
     )
+    if objective:
+        p.add_argument(
+            "--objective",
+            choices=("robot", "human"),
+            default="robot",
+            help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
+        )
     p.add_argument(
-        "--objective",
-        choices=("robot", "human"),
-        default="robot",
-        help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
-    )
-    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
-    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
-    p.add_argument(
-        "--no-timings",
+        "--strict",
         action="store_true",
-        help="leave timings out of the JSON (byte-identical output across runs)",
+        help="PDDL sloppiness (a missing requirement, …) is an error, not a warning",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -145,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the pipeline up to one stage and print its artefact",
         description="Show counts and a readable sample of one stage's output.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE")
+    _compile_arguments(p, dump=True)
     p.add_argument(
         "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground"
     )
@@ -168,6 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="domain.pddl problem.pddl task.ltl (omit with --templates)",
     )
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--templates", metavar="JSON", help="play a compiled templates file")
     p.add_argument(
         "--human-templates",
@@ -192,6 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
     p.add_argument("name", choices=("gridworld", "overcooked"))
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--out", default="results", metavar="DIR")
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--max-moves", type=int, default=500)
@@ -231,7 +255,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, or the robot's (and the human's) "
+                   "templates JSON")
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--alpha", type=float, default=0.05)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--comply", type=float, default=1.0)
@@ -260,39 +287,35 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
-def cmd_compile(args: argparse.Namespace) -> int:
-    from hrli.driver import split_inputs
+def _compile_options(args: argparse.Namespace) -> CompileOptions:
+    """The driver's options from the compile flags (commands without a flag get its default)."""
+    from hrli.driver import CompileOptions
 
-    pddl, task_path = split_inputs(tuple(args.files))
-    if args.check:
-        return _check(pddl, task_path)
-    if task_path is None:
-        if not args.stats:
-            raise HrliError("no task file given: add task.ltl, or use --check / --stats")
-        return _classical_stats(pddl, args)
-    from hrli.compiler.export import dumps, game_to_hoa, write_atomic
-    from hrli.driver import compile_files
-
-    result = compile_files(
-        *args.files,
-        objective=args.objective,
-        dead_end=args.dead_end,
-        max_states=args.max_states,
-        ltl_timeout=args.ltl_timeout,
+    return CompileOptions(
+        dead_end=getattr(args, "dead_end", "wait"),
+        max_states=getattr(args, "max_states", 5_000_000),
+        ltl_timeout=getattr(args, "ltl_timeout", 60.0),
+        strict=getattr(args, "strict", False),
         progress=_progress_default(),
         on_warning=_warn,
     )
-    start = time.perf_counter()
-    text = dumps(result.document(timings=not args.no_timings))
-    out = args.output or (Path(task_path).stem + ".templates.json")
-    write_atomic(out, text)
-    if args.hoa:
-        write_atomic(args.hoa, game_to_hoa(result.game))
-    if args.pg:
-        from hrli.solver.pgsolver import write_pgsolver
 
-        write_atomic(args.pg, write_pgsolver(result.game))
-    result.timings["export"] = time.perf_counter() - start
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    from hrli.driver import Compilation, read_inputs
+
+    inputs = read_inputs(args.files)
+    options = _compile_options(args)
+    if args.check:
+        return _check(Compilation(inputs, options, objectives=()))
+    if inputs.task is None:
+        if not args.stats:
+            raise HrliError("no task file given: add task.ltl, or use --check / --stats")
+        return _classical_stats(Compilation(inputs, options, objectives=()))
+    with Compilation(inputs, options, objectives=(args.objective,)) as run:
+        result = run.result(args.objective)
+    out = args.output or (Path(inputs.task[0]).stem + ".templates.json")
+    result.save(out, timings=not args.no_timings, hoa=args.hoa, pg=args.pg)
     stats = result.stats
     if args.stats:
         print(
@@ -301,8 +324,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
                 sort_keys=True,
             )
         )
-    win = bool(result.templates.cooperative[result.game.initial])
-    alone = bool(result.templates.robot_wins[result.game.initial])
+    win, alone = result.cooperative_win, result.wins_alone
     total = sum(result.timings.values())
     _say(
         args,
@@ -317,10 +339,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return EXIT_OK if win else EXIT_NEGATIVE
 
 
-def _check(pddl: list[str], task_path: str | None) -> int:
-    from hrli.compiler.pddl import load_pddl
-
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
+def _check(run: Compilation) -> int:
+    parsed = run.parse()
+    domain, problem, task = parsed.domain, parsed.problem, parsed.task
     summary = (
         f"ok: domain {domain.name} ({len(domain.types)} types, {len(domain.predicates)} "
         f"predicates, {len(domain.actions)} actions"
@@ -328,28 +349,20 @@ def _check(pddl: list[str], task_path: str | None) -> int:
         + f"), problem {problem.name} ({len(problem.objects)} objects, {len(problem.init)} "
         f"initial facts)"
     )
-    if task_path is not None:
-        from hrli.compiler.task import load_task, propositions
-
-        task = load_task(task_path, domain, problem)
+    if task is not None and run.inputs.task is not None:
         summary += (
-            f", task {Path(task_path).name} ({len(propositions(task))} propositions, "
+            f", task {Path(run.inputs.task[0]).name} ({len(run.propositions)} propositions, "
             f"{len(task.definitions)} definitions, first {task.first})"
         )
     print(summary)
     return EXIT_OK
 
 
-def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
-    from hrli.compiler.ground import explore_classical, stats_json
-    from hrli.compiler.pddl import load_pddl
+def _classical_stats(run: Compilation) -> int:
+    from hrli.compiler.ground import stats_json
 
-    start = time.perf_counter()
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
-    graph = explore_classical(
-        domain, problem, max_states=args.max_states, progress=_progress_default()
-    )
-    seconds = time.perf_counter() - start
+    graph = run.ground()
+    seconds = sum(run.seconds.values())
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
     return EXIT_OK
 
@@ -399,7 +412,8 @@ def _looks_like_hoa(path: str) -> bool:
 def cmd_dump(args: argparse.Namespace) -> int:
     from hrli.dump import dump
 
-    return dump(tuple(args.files), args.until, sys.stdout, args.sample)
+    return dump(args.files, args.until, sys.stdout, args.sample,
+                options=_compile_options(args), objective=args.objective)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -408,16 +422,73 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return main_verify(args.templates)
 
 
+def _compile_for_runtime(
+    files: Sequence[str], args: argparse.Namespace
+) -> tuple[CompileResult, CompileResult | None]:
+    """Both objectives' templates from one grounding (the runtime reads only templates)."""
+    from hrli.driver import compile_pair, read_inputs
+
+    inputs = read_inputs(files)
+    if inputs.task is None:
+        raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
+    _say(args, "hrli: compiling the robot's and the human's tasks ...")
+    return compile_pair(inputs, _compile_options(args))
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from hrli.runtime.simulate import main_simulate
 
-    return int(main_simulate(args) or 0)
+    files = list(args.files)
+    note = ""
+    if all(f.endswith(".json") for f in files):
+        if len(files) > 2:
+            raise HrliError("give at most two templates files: the robot's, then the human's")
+        robot: object = files[0]
+        human: object = files[1] if len(files) == 2 else None
+    else:
+        robot_result, human_result = _compile_for_runtime(files, args)
+        robot = robot_result.load()
+        human = human_result.load() if human_result is not None else None
+        if human is None:
+            note = "# the task has no 'human:' formula: the human acts uniformly at random\n"
+    return main_simulate(
+        robot,  # type: ignore[arg-type]
+        human,  # type: ignore[arg-type]
+        alpha=args.alpha,
+        seed=args.seed,
+        max_moves=args.max_moves,
+        comply=args.comply,
+        adaptive=not args.non_adaptive,
+        feedback=not args.no_feedback,
+        window=args.window if args.window is not None else 100,
+        log=args.log,
+        progress=args.progress or 0.0,
+        human_progress=args.human_progress or 0.0,
+        note=note,
+    )
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    from hrli.runtime.experiment import main_experiment_cli
+    from hrli.runtime.experiment import (
+        compiled_paths,
+        main_experiment_cli,
+        repo_root,
+        select_scenarios,
+    )
 
-    return main_experiment_cli(args)
+    out = args.out or "results"
+    files: dict[str, tuple[str, str]] = {}
+    for scen in select_scenarios(args.name, args.scenarios):
+        root = repo_root()
+        inputs = [str(root / scen.domain), str(root / scen.problem), str(root / scen.task)]
+        robot, human = _compile_for_runtime(inputs, args)
+        if human is None:
+            raise HrliError(f"{scen.task}: the scenario's task has no 'human:' formula")
+        paths = compiled_paths(out, args.name, scen)
+        robot.save(paths[0], timings=False)
+        human.save(paths[1], timings=False)
+        files[scen.name] = paths
+    return main_experiment_cli(args, files=files)
 
 
 def _alphas(text: str) -> list[float]:
@@ -434,26 +505,36 @@ def _alphas(text: str) -> list[float]:
 
 def cmd_play(args: argparse.Namespace) -> int:
     try:
-        from hrli.runtime.play import main_play
+        from hrli.runtime.play.server import check_play_address, main_play
     except ImportError as exc:  # the optional web stack is missing
         raise HrliError(
             f"hrli play needs the 'play' extra: pip install 'hrli[play]' ({exc})"
         ) from None
-    domain = problem = task = None
+    robot = human = None
+    documents: dict[str, str] = {}
+    source = None
+    title = None
     if args.files:
-        from hrli.driver import split_inputs
-
-        pddl, task = split_inputs(tuple(args.files))
-        if task is None:
-            raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-        domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)
+        # before compiling: a busy port should not cost a compilation
+        check_play_address(args.host, args.port)
+        robot_result, human_result = _compile_for_runtime(args.files, args)
+        for role, result in (("robot", robot_result), ("human", human_result)):
+            if result is not None:
+                documents[role] = result.to_json(timings=False)
+        robot = robot_result.load()
+        human = human_result.load() if human_result is not None else None
+        source = robot_result.source
+        first_pddl = next(f for f in source["files"] if f != source["task"])
+        title = Path(first_pddl).resolve().parent.name
     elif args.templates is None:
         raise HrliError("hrli play needs DOMAIN PROBLEM TASK, or --templates JSON")
     return int(
         main_play(
-            domain,
-            problem,
-            task,
+            robot,
+            human,
+            documents=documents,
+            source=source,
+            title=title,
             port=args.port,
             host=args.host,
             open_browser=not args.no_browser,

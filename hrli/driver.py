@@ -1,22 +1,45 @@
-"""The pipeline, as one function that reads like it (STYLE.md §1).
+"""The pipeline: the one place that composes the stages.
 
-parse → ground → automaton → product → solve → export, each stage in a timed
-block.  The CLI only parses arguments and calls :func:`compile_files`; the
-library entry point :func:`hrli.compile` is the same function.
+parse → ground → automaton → product → solve → export, each stage computed
+on demand, once, in its own timed block (:class:`Compilation`).  Both
+objectives (the robot's, and the simulated human's with roles swapped) can
+be built from one parse and one grounding: the domain graph does not depend
+on whose formula is compiled, only the automaton, the product and the
+solution do.  The CLI only parses arguments and calls this module;
+:func:`hrli.compile`, :func:`compile_text` and :func:`compile_up` are its
+library entry points.  docs/architecture.md shows the stages and the import
+rule; docs/format.md the document the export writes.
+
+Every input file is read once (:func:`read_inputs`), and the parsers work on
+those texts, so a file that changes during a compilation cannot be seen in
+two versions.
 """
 
 from __future__ import annotations
 
+import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hrli.errors import HrliError
+from hrli.fileio import read_regular
+
+if TYPE_CHECKING:
+    from hrli.compiler.automaton import ParityAutomaton, PendingTranslation, Translator
+    from hrli.compiler.model import Domain, Problem, Task
+    from hrli.compiler.product import Product
+    from hrli.compiler.state_graph import StateGraph
+    from hrli.runtime.controller import Controller
+    from hrli.runtime.templates import Templates
+    from hrli.solver.game import ParityGame, TemplatePair
+
+OBJECTIVES = ("robot", "human")
+STAGES = ("parse", "ground", "automaton", "product", "solve")
 
 
 class Timer:
@@ -34,30 +57,379 @@ class Timer:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
 
 
+# ------------------------------------------------------------------ inputs
+@dataclass(frozen=True)
+class CompileOptions:
+    """Every option of a compilation (the CLI's flags, docs/cli.md).
+
+    ``dead_end``: what a player with no applicable action does (``wait``,
+    ``lose``, ``error``); ``max_states``: the exploration limit;
+    ``ltl_timeout``: seconds for Spot's translation; ``progress``: a progress
+    line while exploring (None: when stderr is a terminal); ``strict``: PDDL
+    sloppiness (docs/pddl.md) is an error instead of a warning;
+    ``on_warning`` receives the warnings (default: Python's :mod:`warnings`).
+    """
+
+    dead_end: str = "wait"
+    max_states: int = 5_000_000
+    ltl_timeout: float = 60.0
+    progress: bool | None = None
+    strict: bool = False
+    on_warning: Callable[[Any], None] | None = None
+
+    def __post_init__(self) -> None:
+        if self.dead_end not in ("wait", "lose", "error"):
+            raise HrliError(f"dead_end must be 'wait', 'lose' or 'error', not {self.dead_end!r}")
+        if self.max_states < 1:
+            raise HrliError(f"max_states must be positive, not {self.max_states}")
+        if not self.ltl_timeout > 0:
+            raise HrliError(f"ltl_timeout must be positive, not {self.ltl_timeout}")
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """The texts of one compilation, read once: PDDL texts by name, the task's text.
+
+    ``source`` is the document's ``source`` object (docs/format.md).
+    """
+
+    pddl: tuple[tuple[str, str], ...]
+    task: tuple[str, str] | None
+    source: Mapping[str, Any]
+
+
+def _read(path: str) -> str:
+    data = read_regular(path, what="input file")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise HrliError(
+            f"cannot read input file {path}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from None
+
+
+def _first_token(text: str) -> str:
+    for line in text.splitlines():
+        stripped = line.split(";", 1)[0].strip()
+        if stripped:
+            return stripped[0]
+    return ""
+
+
+def read_inputs(paths: Sequence[str | os.PathLike[str]]) -> Inputs:
+    """Read the input files once and tell PDDL from the task by content (PDDL starts with ``(``)."""
+    names = [os.fspath(p) for p in paths]
+    pddl: list[tuple[str, str]] = []
+    task: tuple[str, str] | None = None
+    for name in dict.fromkeys(names):
+        text = _read(name)
+        if _first_token(text) == "(":
+            pddl.append((name, text))
+        elif task is None:
+            task = (name, text)
+        else:
+            raise HrliError(f"two task files given: {task[0]} and {name}")
+    if not pddl:
+        raise HrliError(
+            "no PDDL file given (expected a domain and a problem, or one file with both)"
+        )
+    if len(pddl) > 2:
+        raise HrliError(f"too many PDDL files: {', '.join(n for n, _ in pddl)}")
+    source = {"kind": "pddl", "files": names, "task": task[0] if task else None}
+    return Inputs(tuple(pddl), task, source)
+
+
+def text_inputs(
+    domain: str,
+    problem: str | None,
+    task: str,
+    *,
+    names: Sequence[str] = ("<domain>", "<problem>", "<task>"),
+) -> Inputs:
+    """Inputs given as strings; ``names`` name them in messages and in ``source``.
+
+    ``problem`` None: ``domain`` holds both ``define`` forms.
+    """
+    if len(names) != 3:
+        raise HrliError("names must name the domain, the problem and the task")
+    for what, text in (("domain", domain), ("problem", problem), ("task", task)):
+        if text is not None and not isinstance(text, str):
+            raise HrliError(f"the {what} must be a string, not {type(text).__name__}")
+    d_name, p_name, t_name = (str(n) for n in names)
+    pddl = ((d_name, domain),) if problem is None else ((d_name, domain), (p_name, problem))
+    files = [n for n, _ in pddl] + [t_name]
+    return Inputs(pddl, (t_name, task), {"kind": "pddl", "files": files, "task": t_name})
+
+
+# ------------------------------------------------------------------ the stages
+@dataclass(frozen=True)
+class Parsed:
+    """The front end's output: the checked PDDL model and task."""
+
+    domain: Domain
+    problem: Problem
+    task: Task | None
+
+
+class Compilation:
+    """One run of the pipeline over one set of inputs.
+
+    Each stage is a method that computes its artefact once and caches it,
+    timed under its stage name; :meth:`result` runs what is still missing.
+    ``objectives`` are the formulas that will be wanted: Spot's child
+    processes start now, so that their start-up overlaps parsing.  Call
+    :meth:`close` (or use ``with``) to stop translators that were not used.
+    """
+
+    def __init__(
+        self,
+        inputs: Inputs,
+        options: CompileOptions | None = None,
+        *,
+        objectives: Sequence[str] = ("robot",),
+    ) -> None:
+        for objective in objectives:
+            _check_objective(objective)
+        self.inputs = inputs
+        self.options = options or CompileOptions()
+        self.objectives = tuple(dict.fromkeys(objectives))
+        self.timers = {o: Timer() for o in OBJECTIVES}
+        self._shared = Timer()  # parse and ground: counted in both objectives' timings
+        self._parsed: Parsed | None = None
+        self._names: tuple[str, ...] = ()
+        self._propositions: list[tuple[str, Any]] | None = None
+        self._graph: StateGraph | None = None
+        self._translators: dict[str, Translator] = {}
+        self._pending: dict[str, PendingTranslation] = {}
+        self._automata: dict[str, ParityAutomaton] = {}
+        self._products: dict[str, tuple[Product, ParityGame]] = {}
+        self._solutions: dict[str, TemplatePair] = {}
+        if inputs.task is not None and self.objectives:
+            from hrli.compiler.automaton import Translator
+
+            for objective in self.objectives:
+                self._translators[objective] = Translator()
+
+    def __enter__(self) -> Compilation:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the Spot processes that were started but not (or no longer) needed."""
+        for translator in self._translators.values():
+            translator.close()
+        self._translators.clear()
+
+    # ---------------------------------------------------------------- parse
+    def parse(self) -> Parsed:
+        """Stage ``parse``: the PDDL domain and problem, checked; the task, checked against them."""
+        if self._parsed is not None:
+            return self._parsed
+        from hrli.compiler.pddl import load_pddl_texts
+
+        with self._shared.stage("parse"):
+            opts = self.options
+            domain, problem = load_pddl_texts(
+                self.inputs.pddl, strict=opts.strict, on_warning=opts.on_warning
+            )
+            task = None
+            if self.inputs.task is not None:
+                from hrli.compiler.task import expand, parse_task, propositions
+
+                name, text = self.inputs.task
+                task = parse_task(text, name, domain, problem)
+                # The propositions, with their definitions expanded, once for
+                # the labels (ground) and the automaton's names.
+                self._propositions = [(n, expand(atom, task)) for n, atom in propositions(task)]
+                self._names = tuple(n for n, _ in self._propositions)
+        self._parsed = Parsed(domain, problem, task)
+        if task is not None:
+            for objective in list(self._translators):
+                if _formula(task, objective) is not None:
+                    self._submit(objective)
+                else:
+                    self._translators.pop(objective).close()
+        return self._parsed
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        """The task's propositions AP (canonical names, robot formula first), after parsing."""
+        self.parse()
+        return self._names
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        """Seconds per stage so far: parse and ground, then each objective's stages."""
+        out = dict(self._shared.seconds)
+        for objective in OBJECTIVES:
+            for stage, sec in self.timers[objective].seconds.items():
+                out[stage] = out.get(stage, 0.0) + sec
+        return out
+
+    def has_objective(self, objective: str) -> bool:
+        """Does the task have a formula for ``objective`` (``robot:``/``human:`` line)?"""
+        task = self.parse().task
+        return task is not None and _formula(task, objective) is not None
+
+    def _submit(self, objective: str) -> None:
+        if objective in self._pending or objective in self._automata:
+            return
+        task = self._task()
+        formula = _formula(task, objective)
+        if formula is None:
+            assert self.inputs.task is not None
+            raise HrliError(f"{self.inputs.task[0]}: the task has no '{objective}:' formula")
+        translator = self._translators.pop(objective, None)
+        if translator is None:
+            from hrli.compiler.automaton import Translator
+
+            translator = Translator()
+        with self.timers[objective].stage("automaton"):
+            self._pending[objective] = translator.submit(
+                formula, self._names, self.options.ltl_timeout
+            )
+
+    def _task(self) -> Task:
+        task = self.parse().task
+        if task is None:
+            raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
+        return task
+
+    # ---------------------------------------------------------------- ground
+    def ground(self) -> StateGraph:
+        """Stage ``ground``: the reachable two-player state graph (classical without a task)."""
+        if self._graph is not None:
+            return self._graph
+        parsed = self.parse()
+        opts = self.options
+        with self._shared.stage("ground"):
+            if parsed.task is None:
+                from hrli.compiler.ground import explore_classical
+
+                graph = explore_classical(
+                    parsed.domain, parsed.problem, max_states=opts.max_states,
+                    progress=opts.progress,
+                )
+            else:
+                from hrli.compiler.ground import build_state_graph
+
+                graph = build_state_graph(
+                    parsed.domain, parsed.problem, parsed.task, dead_end=opts.dead_end,
+                    max_states=opts.max_states, progress=opts.progress,
+                    propositions=self._propositions,
+                )
+        self._graph = graph
+        return graph
+
+    # ---------------------------------------------------------------- automaton
+    def automaton(self, objective: str = "robot") -> ParityAutomaton:
+        """Stage ``automaton``: Spot's deterministic parity automaton of the objective's formula."""
+        _check_objective(objective)
+        if objective not in self._automata:
+            self._submit(objective)
+            with self.timers[objective].stage("automaton"):
+                self._automata[objective] = self._pending.pop(objective).result()
+        return self._automata[objective]
+
+    # ---------------------------------------------------------------- product
+    def product(self, objective: str = "robot") -> tuple[Product, ParityGame]:
+        """Stage ``product``: the product game, in the solver's convention.
+
+        The solver's player 0 holds the objective, so for the human's
+        objective the owners are flipped (docs/format.md maps them back).
+        """
+        if objective not in self._products:
+            graph = self.ground()
+            automaton = self.automaton(objective)
+            from hrli.compiler.product import build_product
+
+            with self.timers[objective].stage("product"):
+                product = build_product(graph, automaton, graph.lose)
+                game = product.game
+                if objective == "human":
+                    from hrli.solver.game import ParityGame
+
+                    game = ParityGame((1 - game.owner).astype(np.int8), game.priority,
+                                      game.offsets, game.targets, game.initial)
+            self._products[objective] = (product, game)
+        return self._products[objective]
+
+    # ---------------------------------------------------------------- solve
+    def solve(self, objective: str = "robot") -> TemplatePair:
+        """Stage ``solve``: the cooperative and zero-sum regions and the template pair (Prop. 2)."""
+        if objective not in self._solutions:
+            _, game = self.product(objective)
+            from hrli.solver.templates import synthesize
+
+            with self.timers[objective].stage("solve"):
+                self._solutions[objective] = synthesize(game)
+        return self._solutions[objective]
+
+    # ---------------------------------------------------------------- result
+    def result(self, objective: str = "robot") -> CompileResult:
+        """Every stage up to the templates for ``objective``, as a :class:`CompileResult`."""
+        pair = self.solve(objective)
+        parsed = self.parse()
+        product, game = self.product(objective)
+        assert parsed.task is not None  # solve needed a task
+        timings = {**self._shared.seconds, **self.timers[objective].seconds}
+        return CompileResult(
+            domain=parsed.domain,
+            problem=parsed.problem,
+            task=parsed.task,
+            graph=self.ground(),
+            automaton=self.automaton(objective),
+            product=product,
+            game=game,
+            templates=pair,
+            objective=objective,
+            source=dict(self.inputs.source),
+            timings=timings,
+        )
+
+
+def _check_objective(objective: str) -> None:
+    if objective not in OBJECTIVES:
+        raise HrliError(f"objective must be 'robot' or 'human', not {objective!r}")
+
+
+def _formula(task: Task, objective: str) -> Any:
+    return task.robot if objective == "robot" else task.human
+
+
+# ------------------------------------------------------------------ the result
 @dataclass
 class CompileResult:
     """Everything one compilation produced, with back-maps to PDDL.
 
     ``game`` is the product parity game in the solver's convention (player 0
-    holds the objective), ``templates`` the :class:`~hrli.solver.game.TemplatePair`,
-    ``graph`` the domain :class:`StateGraph`, ``product`` the back-maps.
+    holds the objective), ``templates`` the template pair (Π_r, Π_h) of
+    Prop. 2 over its edges, ``graph`` the domain state graph, ``product``
+    the back-maps from game vertices and edges to domain states, automaton
+    states and domain edges; ``timings`` the seconds per stage (``export``
+    once :meth:`save` ran).  :meth:`document` is the templates file of
+    docs/format.md; :meth:`load` the runtime's view of it, :meth:`controller`
+    a :class:`hrli.Controller` on it.
     """
 
-    domain: Any
-    problem: Any
-    task: Any
-    graph: Any
-    automaton: Any
-    product: Any
-    game: Any
-    templates: Any
+    domain: Domain
+    problem: Problem
+    task: Task
+    graph: StateGraph
+    automaton: ParityAutomaton
+    product: Product
+    game: ParityGame
+    templates: TemplatePair
     objective: str
     source: dict[str, Any]
     timings: dict[str, float] = field(default_factory=dict)
-    _doc: dict[str, Any] | None = None
+    _loaded: Templates | None = field(default=None, repr=False, compare=False)
 
     @property
     def stats(self) -> dict[str, Any]:
+        """Sizes of every stage's artefact (the document's ``stats``)."""
         return {
             "states": int(self.graph.n_states),
             "domain_edges": int(self.graph.n_edges),
@@ -66,12 +438,23 @@ class CompileResult:
             "automaton_states": int(self.automaton.n_states),
             "vertices": int(self.game.n),
             "edges": int(self.game.m),
-            "dead_ends": int(getattr(self.graph, "dead_ends", 0)),
+            "dead_ends": int(self.graph.dead_ends),
             "cooperative_vertices": int(np.count_nonzero(self.templates.cooperative)),
             "zero_sum_vertices": int(np.count_nonzero(self.templates.robot_wins)),
         }
 
+    @property
+    def cooperative_win(self) -> bool:
+        """Can the task be met from the initial vertex, with a cooperative other player?"""
+        return bool(self.templates.cooperative[self.game.initial])
+
+    @property
+    def wins_alone(self) -> bool:
+        """Does the objective's player win from the initial vertex against every opponent?"""
+        return bool(self.templates.robot_wins[self.game.initial])
+
     def document(self, timings: bool = True) -> dict[str, Any]:
+        """The templates document of docs/format.md (with ``timings`` unless asked not to)."""
         from hrli.compiler.export import templates_document
 
         return templates_document(
@@ -86,9 +469,59 @@ class CompileResult:
         )
 
     def to_json(self, timings: bool = True) -> str:
+        """The document as compact, deterministic JSON text (sorted keys)."""
         from hrli.compiler.export import dumps
 
         return dumps(self.document(timings))
+
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        timings: bool = True,
+        hoa: str | os.PathLike[str] | None = None,
+        pg: str | os.PathLike[str] | None = None,
+    ) -> dict[str, float]:
+        """Write the templates file to ``path`` (``-``: stdout), atomically.
+
+        ``hoa``/``pg`` also write the game in HOA or pgsolver format.  Each
+        writer is a timed stage (``export``, ``hoa``, ``pg``), added to
+        :attr:`timings`; returns those seconds.
+        """
+        from hrli.compiler.export import dumps, game_to_hoa, write_atomic
+
+        timer = Timer()
+        with timer.stage("export"):
+            write_atomic(os.fspath(path), dumps(self.document(timings)))
+        if hoa is not None:
+            with timer.stage("hoa"):
+                write_atomic(os.fspath(hoa), game_to_hoa(self.game))
+        if pg is not None:
+            from hrli.solver.pgsolver import write_pgsolver
+
+            with timer.stage("pg"):
+                write_atomic(os.fspath(pg), write_pgsolver(self.game))
+        self.timings.update(timer.seconds)
+        return timer.seconds
+
+    def load(self) -> Templates:
+        """The runtime's view of the document (hrli.runtime.templates), built once."""
+        if self._loaded is None:
+            from hrli.runtime.templates import load_templates
+
+            self._loaded = load_templates(self.document(timings=False))
+        return self._loaded
+
+    def controller(self, **options: Any) -> Controller:
+        """A :class:`hrli.Controller` on this result (the robot's objective only).
+
+        ``options`` are the controller's: ``alpha``, ``seed``, ``window``, ….
+        """
+        if self.objective != "robot":
+            raise HrliError("a controller runs the robot's templates: compile objective 'robot'")
+        from hrli.runtime.controller import Controller
+
+        return Controller(self.load(), **options)
 
 
 def _domain_view(result: CompileResult) -> Any:
@@ -139,115 +572,109 @@ def state_atoms(graph: Any) -> list[list[str]]:
     return [flat[bounds[s] : bounds[s + 1]] for s in range(n)]
 
 
-def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
-    """Tell PDDL files from the task file by content: PDDL starts with ``(``."""
-    pddl: list[str] = []
-    task: str | None = None
-    for p in paths:
-        try:
-            text = Path(p).read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-        if _first_token(text) == "(":
-            pddl.append(p)
-        elif task is None:
-            task = p
-        else:
-            raise HrliError(f"two task files given: {task} and {p}")
-    if not pddl:
-        raise HrliError(
-            "no PDDL file given (expected a domain and a problem, or one file with both)"
-        )
-    if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
-    return pddl, task
+# ------------------------------------------------------------------ entry points
+def _options(options: Mapping[str, Any]) -> CompileOptions:
+    try:
+        return CompileOptions(**options)
+    except TypeError as exc:  # an unknown keyword: name it, with the known ones
+        known = ", ".join(CompileOptions.__dataclass_fields__)
+        raise HrliError(f"{exc.args[0]}; the options are: {known}") from None
 
 
-def _first_token(text: str) -> str:
-    for line in text.splitlines():
-        stripped = line.split(";", 1)[0].strip()
-        if stripped:
-            return stripped[0]
-    return ""
+def compile_inputs(inputs: Inputs, *, objective: str = "robot", **options: Any) -> CompileResult:
+    """Compile read or given inputs for one objective (see :class:`CompileOptions`)."""
+    _check_objective(objective)
+    with Compilation(inputs, _options(options), objectives=(objective,)) as run:
+        run._task()  # a missing task file is reported before grounding
+        return run.result(objective)
 
 
 def compile_files(
-    *paths: str,
-    objective: str = "robot",
-    dead_end: str = "wait",
-    max_states: int = 5_000_000,
-    ltl_timeout: float = 60.0,
-    progress: bool | None = None,
-    on_warning: Callable[[Any], None] | None = None,
+    *paths: str | os.PathLike[str], objective: str = "robot", **options: Any
 ) -> CompileResult:
     """Compile PDDL + task files into the template pair.
 
     ``paths`` are the domain and problem files (or one file with both) and
     the task file, in any order.  ``objective="human"`` compiles the human's
     formula with roles swapped (the simulated human's own templates).
-    ``on_warning`` receives PDDL warnings (sloppy but readable input); by
-    default they go through Python's :mod:`warnings`.
+    ``options`` are those of :class:`CompileOptions` (``dead_end``,
+    ``max_states``, ``ltl_timeout``, ``progress``, ``strict``, ``on_warning``).
     """
-    from hrli.compiler.automaton import Translator
-    from hrli.compiler.ground import build_state_graph
-    from hrli.compiler.pddl import load_pddl
-    from hrli.compiler.product import build_product
-    from hrli.compiler.task import load_task, propositions
-    from hrli.solver.templates import synthesize
+    return compile_inputs(read_inputs(paths), objective=objective, **options)
 
-    if objective not in ("robot", "human"):
-        raise HrliError("objective must be 'robot' or 'human'")
-    pddl_paths, task_path = split_inputs(paths)
-    if task_path is None:
-        raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-    timer = Timer()
-    # Spot starts in its own process now, so its start-up overlaps parsing.
-    translator = Translator()
+
+def compile_pair(
+    inputs: Inputs | Sequence[str | os.PathLike[str]],
+    options: CompileOptions | None = None,
+    **keywords: Any,
+) -> tuple[CompileResult, CompileResult | None]:
+    """The robot's and the human's results from one parse and one grounding.
+
+    The human's is None when the task has no ``human:`` formula.  This is
+    what ``hrli simulate``, ``hrli play`` and ``hrli experiment`` compile.
+    ``options`` (or the same as keywords) are :class:`CompileOptions`.
+    """
+    if not isinstance(inputs, Inputs):
+        inputs = read_inputs(inputs)
+    if options is None:
+        options = _options(keywords)
+    elif keywords:
+        raise HrliError("give the options either as CompileOptions or as keywords, not both")
+    with Compilation(inputs, options, objectives=OBJECTIVES) as run:
+        robot = run.result("robot")
+        human = run.result("human") if run.has_objective("human") else None
+    return robot, human
+
+
+def compile_text(
+    domain: str,
+    problem: str | None,
+    task: str,
+    *,
+    objective: str = "robot",
+    names: Sequence[str] = ("<domain>", "<problem>", "<task>"),
+    **options: Any,
+) -> CompileResult:
+    """:func:`compile_files` on strings.
+
+    Errors name ``<domain>``, ``<problem>`` and ``<task>`` (or ``names``)
+    with line and column.  ``problem`` None: ``domain`` holds both
+    ``define`` forms.  With ``names`` equal to the file paths the document
+    is the one :func:`compile_files` writes for those files.
+    """
+    return compile_inputs(text_inputs(domain, problem, task, names=names),
+                          objective=objective, **options)
+
+
+def compile_up(
+    problem: Any,
+    task: str,
+    *,
+    objective: str = "robot",
+    names: Sequence[str] = ("<domain>", "<problem>", "<task>"),
+    **options: Any,
+) -> CompileResult:
+    """Compile a unified-planning ``Problem`` with a task given as text.
+
+    The problem goes through unified-planning's own PDDL writer
+    (``unified_planning.io.PDDLWriter``) and then through :func:`compile_text`,
+    so the task names actions, predicates and objects as that writer spells
+    them (it renames only identifiers that are not valid PDDL).  Requirements
+    the writer leaves out are inferred with a warning (docs/pddl.md).  Needs
+    the ``up`` extra: ``pip install 'hrli[up]'``.
+    """
     try:
-        with timer.stage("parse"):
-            domain, problem = load_pddl(*pddl_paths, on_warning=on_warning)
-            task = load_task(task_path, domain, problem)
-        formula = task.robot if objective == "robot" else task.human
-        if formula is None:
-            raise HrliError(f"{task_path}: the task has no '{objective}:' formula")
-        names = tuple(name for name, _ in propositions(task))
-        with timer.stage("automaton"):
-            pending = translator.submit(formula, names, ltl_timeout)
-    finally:
-        translator.close()
-    with timer.stage("ground"):
-        graph = build_state_graph(
-            domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
-        )
-    with timer.stage("automaton"):
-        automaton = pending.result()
-    with timer.stage("product"):
-        product = build_product(graph, automaton, getattr(graph, "lose", None))
-        game = product.game
-        if objective == "human":
-            # The solver's player 0 holds the objective: flip owners.
-            from hrli.solver.game import ParityGame
-
-            game = ParityGame(
-                (1 - game.owner).astype(np.int8),
-                game.priority,
-                game.offsets,
-                game.targets,
-                game.initial,
-            )
-    with timer.stage("solve"):
-        pair = synthesize(game)
-    source = {"kind": "pddl", "files": list(paths), "task": task_path}
-    return CompileResult(
-        domain,
-        problem,
-        task,
-        graph,
-        automaton,
-        product,
-        game,
-        pair,
-        objective,
-        source,
-        timer.seconds,
-    )
+        from unified_planning.io import PDDLWriter
+    except ImportError:
+        raise HrliError(
+            "compile_up needs unified-planning: pip install 'hrli[up]'"
+        ) from None
+    try:
+        writer = PDDLWriter(problem)
+        domain_text, problem_text = writer.get_domain(), writer.get_problem()
+    except Exception as exc:  # unified-planning's own errors: name the problem, not a bug here
+        raise HrliError(
+            f"unified-planning cannot write this problem as PDDL: {type(exc).__name__}: {exc}"
+        ) from None
+    return compile_text(domain_text, problem_text, task, objective=objective, names=names,
+                        **options)

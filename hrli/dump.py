@@ -7,24 +7,45 @@ user can see where a model goes wrong without reading JSON.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import IO
 
 import numpy as np
 
-from hrli.driver import split_inputs
+from hrli.driver import STAGES as PIPELINE_STAGES
+from hrli.driver import Compilation, CompileOptions, read_inputs
 from hrli.errors import HrliError
 
-STAGES = ("parse", "ground", "automaton", "product", "game")
+#: the stages ``--until`` accepts: the pipeline's, with the solved game called "game"
+STAGES = (*PIPELINE_STAGES[:-1], "game")
 
 
-def dump(paths: tuple[str, ...], until: str, out: IO[str], sample: int = 5) -> int:
-    """Print the artefact of stage ``until`` for the given input files."""
-    from hrli.compiler.pddl import load_pddl
+def dump(
+    paths: Sequence[str],
+    until: str,
+    out: IO[str],
+    sample: int = 5,
+    *,
+    options: CompileOptions | None = None,
+    objective: str = "robot",
+) -> int:
+    """Print the artefact of stage ``until`` for the given input files.
 
+    The stages run through :class:`hrli.driver.Compilation` with the same
+    ``options`` (dead ends, state limit, LTL time limit, strictness) and
+    ``objective`` as ``hrli compile``, so what is shown is what would be compiled.
+    """
     if until not in STAGES:
         raise HrliError(f"unknown stage {until!r}; choose one of {', '.join(STAGES)}")
-    pddl, task_path = split_inputs(paths)
-    domain, problem = load_pddl(*pddl)
+    inputs = read_inputs(paths)
+    wants = (objective,) if inputs.task is not None and until not in ("parse", "ground") else ()
+    with Compilation(inputs, options, objectives=wants) as run:
+        return _dump(run, until, out, sample, objective)
+
+
+def _dump(run: Compilation, until: str, out: IO[str], sample: int, objective: str) -> int:
+    parsed = run.parse()
+    domain, problem, task = parsed.domain, parsed.problem, parsed.task
     print(
         f"domain {domain.name}: {len(domain.types)} types, {len(domain.predicates)} predicates, "
         f"{len(domain.actions)} action schemas, {len(domain.derived)} derived predicates",
@@ -35,23 +56,16 @@ def dump(paths: tuple[str, ...], until: str, out: IO[str], sample: int = 5) -> i
         f"facts",
         file=out,
     )
-    task = None
-    if task_path is not None:
-        from hrli.compiler.task import load_task, propositions
-
-        task = load_task(task_path, domain, problem)
-        props = [name for name, _ in propositions(task)]
-        print(f"task {task_path}: first {task.first}; propositions {', '.join(props)}", file=out)
+    if task is not None and run.inputs.task is not None:
+        print(
+            f"task {run.inputs.task[0]}: first {task.first}; propositions "
+            f"{', '.join(run.propositions)}",
+            file=out,
+        )
     if until == "parse":
         return 0
 
-    from hrli.compiler.ground import build_state_graph, explore_classical
-
-    graph = (
-        build_state_graph(domain, problem, task, progress=False)
-        if task is not None
-        else explore_classical(domain, problem, progress=False)
-    )
+    graph = run.ground()
     print(
         f"state graph: {graph.n_states} states, {graph.n_edges} edges, "
         f"{len(graph.fluents)} fluents, {graph.dead_ends} dead ends",
@@ -66,14 +80,10 @@ def dump(paths: tuple[str, ...], until: str, out: IO[str], sample: int = 5) -> i
     if task is None:
         raise HrliError(f"stage {until!r} needs a task file")
 
-    from hrli.compiler.automaton import translate
-    from hrli.compiler.task import propositions as props_of
-
-    assert task.robot is not None  # load_task requires a robot formula
-    aut = translate(task.robot, tuple(n for n, _ in props_of(task)))
+    aut = run.automaton(objective)
     print(
         f"automaton: {aut.n_states} states over {', '.join(aut.propositions) or '(none)'}; "
-        f"Spot input {aut.formula}",
+        f"Spot input {aut.formula} (the {objective}'s formula)",
         file=out,
     )
     for src, dst, pri, label, _ in aut.edges:
@@ -81,34 +91,33 @@ def dump(paths: tuple[str, ...], until: str, out: IO[str], sample: int = 5) -> i
     if until == "automaton":
         return 0
 
-    from hrli.compiler.product import build_product
-
-    prod = build_product(graph, aut, getattr(graph, "lose", None))
-    game = prod.game
+    prod, game = run.product(objective)
     print(
         f"product: {game.n} vertices, {game.m} edges, priorities "
         f"{sorted(set(np.unique(game.priority).tolist()))}",
         file=out,
     )
+    # the solver's player 0 holds the objective; show owners as robot/human
+    robot_owner = 0 if objective == "robot" else 1
     for v in range(min(sample, game.n)):
         print(
             f"  vertex {v} = (state {int(prod.state[v])}, q{int(prod.automaton_state[v])}) "
-            f"owner {'robot' if int(game.owner[v]) == 0 else 'human'} "
+            f"owner {'robot' if int(game.owner[v]) == robot_owner else 'human'} "
             f"priority {int(game.priority[v])}",
             file=out,
         )
     if until == "product":
         return 0
 
-    from hrli.solver.templates import synthesize
-
-    pair = synthesize(game)
+    pair = run.solve(objective)
     print(
         f"game: cooperative region {int(np.count_nonzero(pair.cooperative))} of {game.n}; "
-        f"robot wins alone from {int(np.count_nonzero(pair.robot_wins))}",
+        f"the {objective} wins alone from {int(np.count_nonzero(pair.robot_wins))}",
         file=out,
     )
-    for who, t in (("robot", pair.robot), ("human", pair.human)):
+    # pair.robot is the objective's player's template (the solver's player 0)
+    other = "human" if objective == "robot" else "robot"
+    for who, t in ((objective, pair.robot), (other, pair.human)):
         print(
             f"  Π_{who[0]}: {len(t.unsafe)} unsafe, {len(t.co_live)} co-live, "
             f"{len(t.live_groups)} live groups",

@@ -8,10 +8,10 @@ traceback only with ``--debug``), Ctrl-C exits 130, SIGTERM 143.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import pytest
 
-import hrli.driver
 from hrli.cli import EXIT_INTERNAL, EXIT_INTERRUPTED, build_parser, main, run
 
 
@@ -60,7 +60,12 @@ def test_ctrl_c_during_grounding_exits_130(
         # What the explorer raises when SIGINT arrives mid-exploration.
         raise ExplorationInterrupted("interrupted: 10 states found, 3 expanded, 20 edges")
 
-    monkeypatch.setattr(hrli.driver, "compile_files", interrupted)
-    monkeypatch.setattr(hrli.driver, "split_inputs", lambda paths: (["d.pddl"], "t.ltl"))
-    assert main(["compile", "d.pddl", "t.ltl"]) == EXIT_INTERRUPTED == 130
+    import hrli.compiler.ground
+
+    monkeypatch.setattr(hrli.compiler.ground, "build_state_graph", interrupted)
+    grid = Path(__file__).resolve().parent.parent / "domains" / "gridworld"
+    files = [str(grid / name) for name in ("domain.pddl", "problem.pddl", "task.ltl")]
+    out = str(Path(str(tmp_path)) / "t.json")
+    assert main(["compile", *files, "-o", out]) == EXIT_INTERRUPTED == 130
+    assert not Path(out).exists()
     assert "interrupted: 10 states found" in capsys.readouterr().err
