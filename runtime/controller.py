@@ -452,13 +452,17 @@ class Controller:
         actions Π_r allows here; outside the cooperative region, from the
         first non-empty fallback tier of hrli.runtime.robot.
         """
+        return self.robot_move().action
+
+    def robot_move(self) -> Move:
+        """:meth:`robot`, returning the whole :class:`Move` (tier, vertices, states)."""
         if self._tracker.owner != ROBOT:
             raise NotYourTurn(
                 f"it is the human's turn, not the robot's (the human can: "
                 f"{', '.join(self.available()) or 'nothing'})"
             )
         choice = self._robot.choose(self._tracker.vertex)
-        return self.step_edge(choice.edge, tier=choice.tier).action
+        return self.step_edge(choice.edge, tier=choice.tier)
 
     def step_edge(self, edge: int, *, tier: int = 1) -> Move:
         """Take edge ``edge`` (an edge id of the file) for the player to move; returns the move.

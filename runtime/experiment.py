@@ -11,9 +11,10 @@ simulated (hrli.runtime.simulate) until ``soups`` soups are delivered or
   so it runs once per seed).
 
 What a scenario *is* (its files, what a soup or a goal is, the recipes) is
-data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: pass
-``compile_fn`` (the lead's ``hrli.driver.compile_files``) or already compiled
-``files``.
+data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: the
+runtime reads only templates, so ``hrli experiment`` compiles each
+scenario's pair through hrli's driver (:func:`compiled_paths` says where)
+and hands the ``files`` over.
 
 Outputs, in ``out_dir`` (all written via a temporary file and a rename):
 ``runs.csv`` (one row per run), ``summary.csv`` (mean and standard
@@ -39,15 +40,13 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.interaction import ACCEPTING
 from hrli.runtime.simulate import (
-    CompileFn,
     GoalSpec,
     Recipe,
     RunResult,
     SoupsDelivered,
     SoupSpec,
-    compile_to_file,
-    default_compile_fn,
     simulate,
 )
 
@@ -71,8 +70,8 @@ class Scenario:
     problem: str
     task: str
     soup: SoupSpec | None = None
-    robot_goal: GoalSpec = GoalSpec()
-    human_goal: GoalSpec = GoalSpec()
+    robot_goal: GoalSpec = ACCEPTING
+    human_goal: GoalSpec = ACCEPTING
     description: str = ""
 
 
@@ -114,6 +113,33 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
 
 def repo_root() -> Path:
     return Path(__file__).resolve().parents[1]
+
+
+def select_scenarios(
+    name: str,
+    scenarios: Sequence[str] | None = None,
+    table: Mapping[str, Sequence[Scenario]] | None = None,
+) -> list[Scenario]:
+    """The scenarios of experiment ``name`` (all, or those named), or a clear error."""
+    experiments = dict(table) if table is not None else EXPERIMENTS
+    if name not in experiments:
+        raise HrliError(
+            f"unknown experiment {name!r}; choose one of: {', '.join(sorted(experiments))}"
+        )
+    chosen = list(experiments[name])
+    if scenarios is not None:
+        unknown = [s for s in scenarios if s not in {c.name for c in chosen}]
+        if unknown:
+            raise HrliError(f"experiment {name!r} has no scenario {unknown[0]!r}")
+        chosen = [c for c in chosen if c.name in scenarios]
+    return chosen
+
+
+def compiled_paths(out_dir: str | os.PathLike[str], name: str, scen: Scenario) -> tuple[str, str]:
+    """Where ``hrli experiment`` keeps a scenario's compiled (robot, human) templates."""
+    base = Path(out_dir) / "compiled"
+    return (str(base / f"{name}-{scen.name}.robot.json"),
+            str(base / f"{name}-{scen.name}.human.json"))
 
 
 # ------------------------------------------------------------------ jobs
@@ -386,12 +412,15 @@ def write_outputs(
 
 
 # ------------------------------------------------------------------ entry point
-def main_experiment_cli(ns: argparse.Namespace) -> int:
+def main_experiment_cli(
+    ns: argparse.Namespace, files: Mapping[str, tuple[str, str]] | None = None
+) -> int:
     """``hrli experiment NAME --out DIR --runs N --max-moves M --workers W`` (a Namespace).
 
     Optional attributes: ``alphas``, ``seed``, ``window``, ``comply``,
-    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``.  PDDL is
-    compiled with ``hrli.driver.compile_files`` unless ``compile_fn`` is given.
+    ``progress``, ``human_progress``, ``scenarios``, ``live_rule``.
+    ``files`` are the scenarios' compiled templates (the command line
+    compiles them).  Returns the exit code.
     """
     kwargs: dict[str, Any] = {}
     for key in (
@@ -411,16 +440,14 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
         value = getattr(ns, key, None)
         if value is not None:
             kwargs[key] = value
-    compile_fn = getattr(ns, "compile_fn", None) or default_compile_fn()
-    main_experiment(ns.name, getattr(ns, "out", None) or "results", compile_fn=compile_fn, **kwargs)
+    main_experiment(ns.name, getattr(ns, "out", None) or "results", files=files, **kwargs)
     return 0
 
 
 def main_experiment(
-    name: str | argparse.Namespace,
+    name: str,
     out_dir: str | os.PathLike[str] | None = None,
     *,
-    compile_fn: CompileFn | None = None,
     files: Mapping[str, tuple[str, str]] | None = None,
     scenarios: Sequence[str] | None = None,
     alphas: Sequence[float] = ALPHAS,
@@ -437,68 +464,35 @@ def main_experiment(
     human_progress: float = 0.0,
     live_rule: str = "every-skip",
     figures: bool = True,
-    root: str | os.PathLike[str] | None = None,
     table: Mapping[str, Sequence[Scenario]] | None = None,
     log: IO[str] | None = None,
 ) -> ExperimentResult:
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
-    ``files`` maps a scenario name to its compiled (robot, human) JSON files;
-    scenarios missing from it are compiled with ``compile_fn`` into
-    ``out_dir/compiled``.  ``workers`` ≤ 2 processes (1 runs in-process).
-    ``name`` may also be the CLI's ``argparse.Namespace`` (see
-    :func:`main_experiment_cli`, which the CLI may call directly: it
-    returns the exit code).
+    ``files`` maps a scenario name to its compiled (robot, human) JSON files
+    (``hrli experiment`` compiles them into ``out_dir/compiled``,
+    :func:`compiled_paths`).  ``workers`` ≤ 2 processes (1 runs in-process).
     ``progress``/``human_progress`` set the optional bias of robot and
     human towards their own live-group edges (0, the default, is the
     paper's uniform choice; see docs/runtime.md).
     """
-    if isinstance(name, argparse.Namespace):
-        # The CLI hands its Namespace over; see main_experiment_cli.
-        main_experiment_cli(name)
-        return ExperimentResult(Path(getattr(name, "out", None) or "results"), [], {})
     if out_dir is None:
         raise HrliError("main_experiment needs an output directory")
-    experiments = dict(table) if table is not None else EXPERIMENTS
-    if name not in experiments:
-        raise HrliError(
-            f"unknown experiment {name!r}; choose one of: {', '.join(sorted(experiments))}"
-        )
-    chosen = list(experiments[name])
-    if scenarios is not None:
-        unknown = [s for s in scenarios if s not in {c.name for c in chosen}]
-        if unknown:
-            raise HrliError(f"experiment {name!r} has no scenario {unknown[0]!r}")
-        chosen = [c for c in chosen if c.name in scenarios]
+    chosen = select_scenarios(name, scenarios, table)
     if any(not 0.0 <= a <= 1.0 for a in alphas):
         raise HrliError("every alpha must lie in [0, 1]")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    base = Path(root) if root is not None else repo_root()
     if log is None:
         log = sys.stderr
-
     compiled: dict[str, tuple[str, str]] = {}
     for scen in chosen:
-        if files is not None and scen.name in files:
-            compiled[scen.name] = files[scen.name]
-            continue
-        if compile_fn is None:
+        if files is None or scen.name not in files:
             raise HrliError(
-                f"scenario {scen.name!r} has no compiled files and no compile function was given"
+                f"scenario {scen.name!r} has no compiled templates (hrli experiment compiles "
+                "them; hrli compile --objective robot/human writes them by hand)"
             )
-        paths = []
-        for objective in ("robot", "human"):
-            target = out / "compiled" / f"{name}-{scen.name}.{objective}.json"
-            print(f"compiling {scen.name} ({objective}) ...", file=log)
-            compile_to_file(
-                compile_fn,
-                [str(base / scen.domain), str(base / scen.problem), str(base / scen.task)],
-                objective,
-                str(target),
-            )
-            paths.append(str(target))
-        compiled[scen.name] = (paths[0], paths[1])
+        compiled[scen.name] = files[scen.name]
 
     jobs: list[Job] = []
     for scen in chosen:

@@ -1,13 +1,11 @@
 """One interaction between the adaptive robot and the simulated human.
 
-The robot tracks the game of its own file (``objective: robot``), picks its
-moves with :class:`~hrli.runtime.robot.Robot` and watches the human with a
-:class:`~hrli.runtime.feedback.FeedbackMonitor`; the simulated human tracks
-its own file (``objective: human``, same state graph) and picks its moves
-with :class:`~hrli.runtime.human.SimulatedHuman`.  The two files talk only
-through action names, as a robot and a person would: each side advances its
-own tracker on the action the other took, and the domain states they reach
-are checked to agree at every step.
+The robot is a :class:`~hrli.runtime.controller.Controller` on its own file
+(``objective: robot``): it picks its moves from Π_r and watches the human
+against Π_h.  The simulated human (:class:`~hrli.runtime.human.SimulatedHuman`)
+picks its moves on its own file (``objective: human``, same state graph).
+The loop, the bookkeeping of both files and the events are
+:class:`~hrli.runtime.interaction.Interaction`'s, shared with ``hrli play``.
 
 What counts as a "goal" or a "soup" is domain knowledge, so it comes in as
 data (:class:`GoalSpec`, :class:`SoupSpec`), never hard-wired here.
@@ -15,108 +13,30 @@ data (:class:`GoalSpec`, :class:`SoupSpec`), never hard-wired here.
 
 from __future__ import annotations
 
-import argparse
 import os
-import re
 import sys
-import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import IO, Any, Protocol
 
-from hrli.errors import HrliError
-from hrli.fileio import write_text_atomic
+from hrli.runtime.controller import Controller
 from hrli.runtime.events import EventWriter, StepEvent
-from hrli.runtime.feedback import NO_FEEDBACK, FeedbackMonitor
 from hrli.runtime.human import SimulatedHuman
-from hrli.runtime.robot import Robot
-from hrli.runtime.templates import ROBOT, Templates, action_words, load_templates
-from hrli.runtime.tracker import ActionNotAvailable, Tracker
+from hrli.runtime.interaction import ACCEPTING, GoalSpec, Interaction, Recipe, SoupSpec
+from hrli.runtime.templates import Templates, action_words, load_templates
 
-
-# ------------------------------------------------------------------ domain readings
-@dataclass(frozen=True)
-class GoalSpec:
-    """When a reached vertex counts as a *goal* of a task.
-
-    ``kind="accepting"``: the vertex's priority (that of the automaton
-    transition reading the state's label) is the automaton's largest
-    priority and even.  For a Büchi task ``G F φ`` translated to a colored
-    parity-max-even automaton these are exactly the states where φ holds.
-    ``kind="label"``: all of ``propositions`` are true in the state's label.
-    """
-
-    kind: str = "accepting"
-    propositions: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("accepting", "label"):
-            raise ValueError(f"GoalSpec.kind must be 'accepting' or 'label', not {self.kind!r}")
-
-    def reader(self, t: Templates) -> Callable[[int], bool]:
-        if self.kind == "label":
-            missing = [p for p in self.propositions if p not in t.propositions]
-            if missing:
-                raise HrliError(
-                    f"goal proposition {missing[0]!r} is not a proposition of "
-                    f"{t.path or 'the file'} (it has: {', '.join(t.propositions) or 'none'})"
-                )
-            bits = sum(1 << t.propositions.index(p) for p in self.propositions)
-            labels = t.state_label or ()
-            return lambda v: (g := int(t.vertex_state[v])) >= 0 and labels[g] & bits == bits
-        top = t.max_automaton_priority
-        if top is None:
-            top = int(t.priority.max()) if t.n_vertices else 0
-        if top % 2:
-            return lambda v: False
-        return lambda v: int(t.priority[v]) == top
-
-
-@dataclass(frozen=True)
-class Recipe:
-    """A soup recipe of Table I: ``op`` in ``==``, ``>=``, ``<=`` and a number of onions."""
-
-    op: str
-    onions: int
-
-    def __post_init__(self) -> None:
-        if self.op not in ("==", ">=", "<="):
-            raise ValueError(f"recipe op must be ==, >= or <=, not {self.op!r}")
-
-    def accepts(self, k: int) -> bool:
-        if self.op == "==":
-            return k == self.onions
-        if self.op == ">=":
-            return k >= self.onions
-        return k <= self.onions
-
-    def __str__(self) -> str:
-        return ("=" if self.op == "==" else self.op.replace(">=", "≥").replace("<=", "≤")) + str(
-            self.onions
-        )
-
-
-@dataclass(frozen=True)
-class SoupSpec:
-    """How a delivered soup shows in a state: an atom ``(predicate obj)``.
-
-    The Overcooked model records the last delivered soup as ``(delivered oK)``,
-    true exactly in the state right after a delivery; ``number`` extracts K
-    from the object name.
-    """
-
-    robot: Recipe
-    human: Recipe
-    predicate: str = "delivered"
-    number: str = r"o(\d+)"
-
-    def read(self, atoms: tuple[str, ...]) -> int | None:
-        pat = re.compile(r"\(\s*" + re.escape(self.predicate) + r"\s+" + self.number + r"\s*\)")
-        for a in atoms:
-            m = pat.fullmatch(a)
-            if m:
-                return int(m.group(1))
-        return None
+__all__ = [
+    "GoalSpec",
+    "Recipe",
+    "RunResult",
+    "Soup",
+    "SoupSpec",
+    "SoupsDelivered",
+    "StopRule",
+    "format_trace",
+    "main_simulate",
+    "simulate",
+]
 
 
 # ------------------------------------------------------------------ results
@@ -246,40 +166,6 @@ def _load(src: str | os.PathLike[str] | Templates | Mapping[str, Any]) -> Templa
     return _CACHE[stamp]
 
 
-def _check_compatible(rt: Templates, ht: Templates) -> None:
-    if rt.objective != "robot":
-        raise HrliError(f"{rt.path}: the robot's file must have objective 'robot'")
-    if ht.objective != "human":
-        raise HrliError(f"{ht.path}: the human's file must have objective 'human'")
-    if (rt.state_atoms is None) != (ht.state_atoms is None) or (
-        rt.state_atoms is not None
-        and ht.state_atoms is not None
-        and len(rt.state_atoms) != len(ht.state_atoms)
-    ):
-        raise HrliError("the robot's and the human's files are not built on the same state graph")
-    if int(rt.vertex_state[rt.initial]) != int(ht.vertex_state[ht.initial]):
-        raise HrliError("the robot's and the human's files start in different domain states")
-    if int(rt.owner[rt.initial]) != int(ht.owner[ht.initial]):
-        raise HrliError("the robot's and the human's files disagree on who moves first")
-
-
-def _edge_for(t: Templates, v: int, other: Templates, edge: int) -> int:
-    """The edge of ``t`` at ``v`` that is the move ``edge`` of ``other``."""
-    action = other.action[edge]
-    if action is not None:
-        e = t.find_edge(v, action)
-    else:  # bare games: the same graph, so edges are named by their target id
-        tid = int(other.vertex_id[other.target[edge]])
-        hits = [int(x) for x in t.out_edges(v) if int(t.vertex_id[t.target[x]]) == tid]
-        e = hits[0] if hits else None
-    if e is None:
-        raise ActionNotAvailable(
-            f"{other.edge_name(edge)!r} is a move in {other.path or 'one file'} but not at "
-            f"vertex {int(t.vertex_id[v])} of {t.path or 'the other'}"
-        )
-    return e
-
-
 def simulate(
     robot_file: str | os.PathLike[str] | Templates | Mapping[str, Any],
     human_file: str | os.PathLike[str] | Templates | Mapping[str, Any] | None,
@@ -295,8 +181,8 @@ def simulate(
     log: str | os.PathLike[str] | None = None,
     log_atoms: bool = False,
     soup: SoupSpec | None = None,
-    robot_goal: GoalSpec = GoalSpec(),
-    human_goal: GoalSpec = GoalSpec(),
+    robot_goal: GoalSpec = ACCEPTING,
+    human_goal: GoalSpec = ACCEPTING,
     progress: float = 0.0,
     human_progress: float = 0.0,
     live_rule: str = "every-skip",
@@ -316,8 +202,6 @@ def simulate(
         raise ValueError("max_moves must be non-negative")
     rt = _load(robot_file)
     ht = _load(human_file) if human_file is not None else None
-    if ht is not None:
-        _check_compatible(rt, ht)
     options = {
         "max_moves": max_moves,
         "comply": comply,
@@ -328,21 +212,13 @@ def simulate(
         "human_progress": human_progress,
         "live_rule": live_rule,
     }
-    result = RunResult(rt.path, ht.path if ht else None, alpha, seed, options)
-    r_tr = Tracker(rt)
-    h_tr = Tracker(ht) if ht is not None else None
-    robot = Robot(rt, seed, adaptive=adaptive, progress=progress)
+    ctrl = Controller(rt, alpha=alpha, seed=seed, window=window, live_rule=live_rule,
+                      feedback=feedback, adaptive=adaptive, progress=progress)
+    run = Interaction(ctrl, ht, soup=soup, robot_goal=robot_goal, human_goal=human_goal,
+                      log_atoms=log_atoms)
     human = SimulatedHuman(ht if ht is not None else rt, seed, comply,
                            own_template=ht is not None, progress=human_progress)
-    monitor = FeedbackMonitor(rt, alpha, window=window, enabled=feedback, live_rule=live_rule)
-    robot_goal_at = robot_goal.reader(rt)
-    if ht is not None:
-        human_goal_at = human_goal.reader(ht)
-    elif human_goal.kind == "label":
-        human_goal_at = human_goal.reader(rt)
-    else:
-        def human_goal_at(v: int) -> bool:
-            return False
+    result = RunResult(rt.path, ht.path if ht else None, alpha, seed, options)
     writer = None
     if log is not None:
         writer = EventWriter(
@@ -358,65 +234,13 @@ def simulate(
     try:
         result.status = "max_moves"
         for step in range(max_moves):
-            v = r_tr.vertex
-            fb = NO_FEEDBACK
-            complied: bool | None = None
-            if int(rt.owner[v]) == ROBOT:
-                choice = robot.choose(v)
-                edge, tier = choice.edge, choice.tier
-                if h_tr is not None and ht is not None:
-                    h_tr.step_edge(_edge_for(ht, h_tr.vertex, rt, edge))
+            if ctrl.turn == "robot":
+                ev = run.robot()
             else:
-                fb = monitor.advise(v)
-                if h_tr is not None and ht is not None:
-                    hc = human.choose(h_tr.vertex, fb)
-                    edge = _edge_for(rt, v, ht, hc.edge)
-                    h_tr.step_edge(hc.edge)
-                else:
-                    hc = human.choose(v, fb)
-                    edge = hc.edge
-                complied, tier = hc.complied, hc.tier
-            g = r_tr.state
-            violations = monitor.record(edge)
-            r_tr.step_edge(edge)
-            w = r_tr.vertex
-            g2 = r_tr.state
-            if h_tr is not None and h_tr.state != g2:
-                raise HrliError(
-                    f"step {step}: the robot's file reaches state {g2}, the human's {h_tr.state}"
-                    " (the files are not built on the same state graph)"
-                )
-            atoms = rt.atoms(g2) if g2 is not None else ()
-            soup_k = soup.read(atoms) if soup is not None else None
-            s_robot = s_human = None
-            if soup is not None and soup_k is not None:
-                s_robot, s_human = soup.robot.accepts(soup_k), soup.human.accepts(soup_k)
-                result.soups.append(Soup(step, soup_k, s_robot, s_human))
-            ev = StepEvent(
-                step=step,
-                mover="robot" if int(rt.owner[v]) == ROBOT else "human",
-                vertex=int(rt.vertex_id[v]),
-                state=g,
-                action=rt.action[edge],
-                edge=edge,
-                next_state=g2,
-                alpha=alpha,
-                frequency=round(monitor.frequency, 6),
-                feedback_on=monitor.on,
-                feedback=fb.messages,
-                requested=fb.requested,
-                prohibited=fb.prohibited,
-                unsafe=fb.unsafe,
-                complied=complied,
-                violations=tuple(x.to_json() for x in violations),
-                tier=tier,
-                robot_goal=bool(robot_goal_at(w)),
-                human_goal=bool(human_goal_at(h_tr.vertex if h_tr is not None else w)),
-                soup=soup_k,
-                soup_robot=s_robot,
-                soup_human=s_human,
-                atoms=tuple(atoms) if log_atoms else None,
-            )
+                hc = human.choose(run.human_vertex, ctrl.feedback().record)
+                ev = run.human_edge(hc.edge, complied=hc.complied, tier=hc.tier)
+            if ev.soup is not None:
+                result.soups.append(Soup(step, ev.soup, bool(ev.soup_robot), bool(ev.soup_human)))
             result.events.append(ev)
             if writer is not None:
                 writer.write(ev)
@@ -494,49 +318,10 @@ def format_trace(result: RunResult, templates: Templates | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-CompileFn = Callable[..., Any]
-
-
-def compile_to_file(
-    compile_fn: CompileFn, inputs: Sequence[str], objective: str, path: str
-) -> str:
-    """Run ``compile_fn(*inputs, objective=...)`` and write its JSON to ``path``.
-
-    ``inputs`` are the PDDL and task files (domain, problem, task);
-    ``compile_fn`` is the lead's ``hrli.driver.compile_files``: its result
-    has ``to_json()`` returning the document as a string or a dict.  The
-    file is written via a temporary file and a rename.
-    """
-    import json
-
-    result = compile_fn(*inputs, objective=objective)
-    doc = result.to_json() if hasattr(result, "to_json") else result
-    text = doc if isinstance(doc, str) else json.dumps(doc, sort_keys=True)
-    write_text_atomic(path, text)
-    return path
-
-
-def default_compile_fn() -> CompileFn:
-    """The lead's pipeline, imported only at the CLI boundary.
-
-    The runtime core never imports the compiler; this is what ``hrli
-    simulate``/``hrli experiment`` fall back to when no ``compile_fn`` is given.
-    """
-    try:
-        from hrli.driver import compile_files
-    except ImportError as exc:  # pragma: no cover - the driver ships with hrli
-        raise HrliError(f"cannot compile PDDL here (hrli.driver missing: {exc})") from None
-    return compile_files
-
-
-def _namespace_get(ns: argparse.Namespace, name: str, default: Any) -> Any:
-    value = getattr(ns, name, None)
-    return default if value is None else value
-
-
 def main_simulate(
-    *files: Any,
-    compile_fn: CompileFn | None = None,
+    robot: str | os.PathLike[str] | Templates,
+    human: str | os.PathLike[str] | Templates | None = None,
+    *,
     alpha: float = 0.05,
     seed: int = 0,
     max_moves: int = 200,
@@ -545,72 +330,27 @@ def main_simulate(
     feedback: bool = True,
     window: int | None = 100,
     log: str | None = None,
-    human: bool = True,
     soup: SoupSpec | None = None,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    workdir: str | None = None,
+    note: str = "",
     stream: IO[str] | None = None,
 ) -> int:
-    """``hrli simulate FILE...``: run one interaction and print its trace.
+    """``hrli simulate``: run one interaction and print its trace; returns the exit code (0).
 
-    ``files`` are either PDDL domain + problem + task (any order, as
-    ``hrli compile`` takes them: both objectives are compiled with
-    ``compile_fn``, by default ``hrli.driver.compile_files``) or one or two
-    compiled templates files (robot's, then human's).  A single
-    ``argparse.Namespace`` (``files``, ``alpha``, ``seed``, ``comply``,
-    ``max_moves``, ``non_adaptive``, ``no_feedback``, ``log``, optionally
-    ``window``, ``progress``, ``human_progress``) is accepted as well.
-    If the task has no human formula, the human acts uniformly at random
-    (a note says so).  Returns the exit code (0).
+    ``robot``/``human`` are the compiled templates (files or loaded): the
+    command line compiles PDDL through hrli's driver and hands them over.
+    Without ``human`` the human acts uniformly at random (a note says so,
+    unless ``note`` says why already).
     """
-    if len(files) == 1 and isinstance(files[0], argparse.Namespace):
-        ns = files[0]
-        return main_simulate(
-            *ns.files,
-            compile_fn=compile_fn or getattr(ns, "compile_fn", None),
-            alpha=_namespace_get(ns, "alpha", alpha),
-            seed=_namespace_get(ns, "seed", seed),
-            max_moves=_namespace_get(ns, "max_moves", max_moves),
-            comply=_namespace_get(ns, "comply", comply),
-            adaptive=not getattr(ns, "non_adaptive", False),
-            feedback=not getattr(ns, "no_feedback", False),
-            window=_namespace_get(ns, "window", window),
-            log=getattr(ns, "log", None),
-            progress=_namespace_get(ns, "progress", progress),
-            human_progress=_namespace_get(ns, "human_progress", human_progress),
-            stream=stream,
-        )
-    paths = [os.fspath(f) for f in files]
-    if not paths:
-        raise HrliError("hrli simulate needs domain.pddl problem.pddl task.ltl, or templates JSON")
     out = stream if stream is not None else sys.stdout
-    note = ""
-    with tempfile.TemporaryDirectory(prefix="hrli-sim-") as tmp:
-        if all(p.endswith(".json") for p in paths):
-            if len(paths) > 2:
-                raise HrliError("give at most two templates files: the robot's, then the human's")
-            rf: str = paths[0]
-            hf: str | None = paths[1] if len(paths) == 2 else None
-            if hf is None:
-                note = "# no human templates file: the human acts uniformly at random\n"
-        else:
-            fn = compile_fn or default_compile_fn()
-            where = workdir or tmp
-            stem = os.path.splitext(os.path.basename(paths[-1]))[0]
-            rf = compile_to_file(fn, paths, "robot", os.path.join(where, f"{stem}.robot.json"))
-            hf = None
-            if human:
-                try:
-                    hf = compile_to_file(fn, paths, "human",
-                                         os.path.join(where, f"{stem}.human.json"))
-                except HrliError as exc:
-                    note = f"# the human acts uniformly at random ({exc})\n"
-        rt = _load(rf)
-        result = simulate(
-            rt, hf, alpha=alpha, seed=seed, max_moves=max_moves, comply=comply,
-            adaptive=adaptive, feedback=feedback, window=window, log=log, soup=soup,
-            progress=progress, human_progress=human_progress,
-        )
-        out.write(note + format_trace(result, rt))
+    if human is None and not note:
+        note = "# no human templates: the human acts uniformly at random\n"
+    rt = _load(robot)
+    result = simulate(
+        rt, human, alpha=alpha, seed=seed, max_moves=max_moves, comply=comply,
+        adaptive=adaptive, feedback=feedback, window=window, log=log, soup=soup,
+        progress=progress, human_progress=human_progress,
+    )
+    out.write(note + format_trace(result, rt))
     return 0

@@ -120,7 +120,7 @@ def test_play_gridworld_by_clicking(browser: Any, tmp_path: Path) -> None:
     robot_json, human_json = write_tiny_grid(tmp_path)
     logs = tmp_path / "logs"
     session = build_session(
-        None, None, None, templates_json=robot_json, human_json=human_json,
+        templates_json=robot_json, human_json=human_json,
         log_dir=str(logs), participant="browser", seed=5, alpha=0.2, robot_delay=0.1,
     )
     errors: list[str] = []
@@ -226,7 +226,7 @@ def test_screenshot_of_the_gridworld(browser: Any, tmp_path: Path) -> None:
     files = _compiled_gridworld(tmp_path)
     if files is None:
         files = write_tiny_grid(tmp_path)
-    session = build_session(None, None, None, templates_json=files[0], human_json=files[1],
+    session = build_session(templates_json=files[0], human_json=files[1],
                             seed=2, alpha=0.05, robot_delay=0.05)
     with Served(session, "gridworld") as served:
         page = browser.new_page(viewport={"width": 1040, "height": 760})
@@ -262,7 +262,7 @@ def test_play_overcooked_kitchen_by_clicking(browser: Any, tmp_path: Path) -> No
     robot_json = tmp_path / "kitchen.robot.json"
     robot_json.write_text(r.to_json(), encoding="utf-8")
     logs = tmp_path / "logs"
-    session = build_session(None, None, None, templates_json=str(robot_json), log_dir=str(logs),
+    session = build_session(templates_json=str(robot_json), log_dir=str(logs),
                             participant="cook", seed=3, robot_delay=0.05)
     with Served(session, "overcooked") as served:
         page = browser.new_page(viewport={"width": 1100, "height": 800})

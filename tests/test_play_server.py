@@ -146,7 +146,7 @@ def game(tmp_path: Path) -> Iterator[dict[str, Any]]:
     robot_json, human_json = write_tiny_grid(tmp_path)
     logs = tmp_path / "logs"
     session = build_session(
-        None, None, None, templates_json=robot_json, human_json=human_json,
+        templates_json=robot_json, human_json=human_json,
         log_dir=str(logs), participant="p07", seed=11, alpha=0.05, robot_delay=0.0,
     )
     app = create_app(session, title="tiny", allowed_hosts=["testserver"])
@@ -405,7 +405,7 @@ def test_real_gridworld_robot_moves_are_template_allowed(tmp_path: Path) -> None
     pi_r = raw["templates"]["robot"]
     banned = set(pi_r["unsafe"]) | set(pi_r["co_live"])
     coop = set(raw["winning_regions"]["cooperative"])
-    session = build_session(None, None, None, templates_json=robot_json, human_json=human_json,
+    session = build_session(templates_json=robot_json, human_json=human_json,
                             seed=4, robot_delay=0.0)
     app = create_app(session, title="gridworld", allowed_hosts=["testserver"])
     g = {"client": TestClient(app), "token": app.state.play.token}
@@ -430,7 +430,7 @@ def test_real_gridworld_robot_moves_are_template_allowed(tmp_path: Path) -> None
 
 def test_real_overcooked_kitchen_view(tmp_path: Path) -> None:
     robot_json, _ = _compile(tmp_path, "problem-small.pddl", "task-compatible.ltl", "overcooked")
-    session = build_session(None, None, None, templates_json=robot_json, robot_delay=0.0)
+    session = build_session(templates_json=robot_json, robot_delay=0.0)
     app = create_app(session, title="overcooked", allowed_hosts=["testserver"])
     client = TestClient(app)
     html = client.get("/").text
@@ -465,7 +465,7 @@ def test_a_bare_parity_game_is_playable(tmp_path: Path) -> None:
     }
     path = tmp_path / "bare.json"
     path.write_text(json.dumps(doc), encoding="utf-8")
-    session = build_session(None, None, None, templates_json=str(path), robot_delay=0.0)
+    session = build_session(templates_json=str(path), robot_delay=0.0)
     app = create_app(session, allowed_hosts=["testserver"])
     g = {"client": TestClient(app), "token": app.state.play.token}
     html = g["client"].get("/").text

@@ -1,7 +1,7 @@
 """End to end: PDDL + task -> hrli compile (both objectives) -> runtime.
 
-These need the lead's driver (``hrli.driver.compile_files``) and the domain
-files; they skip with a reason until both exist.  The property checked is
+Both objectives are compiled from one grounding (hrli.driver.compile_pair)
+and handed to the runtime as files.  The property checked is
 the paper's guarantee (Prop. 2 with Section IV-C): when the human heeds the
 feedback, the robot's Büchi task is met again and again.
 """
@@ -12,22 +12,18 @@ from pathlib import Path
 
 import pytest
 
-from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, compile_to_file, simulate
+from hrli.driver import compile_pair
+from hrli.runtime.simulate import Recipe, SoupsDelivered, SoupSpec, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _compile(tmp_path: Path, domain: Path, problem: Path, task: Path) -> tuple[str, str]:
-    driver = pytest.importorskip("hrli.driver", reason="hrli.driver (the lead's) not there yet")
-    compile_fn = getattr(driver, "compile_files", None)
-    if compile_fn is None:
-        pytest.skip("hrli.driver.compile_files not there yet")
-    for p in (domain, problem, task):
-        if not p.exists():
-            pytest.skip(f"{p.relative_to(ROOT)} not there yet")
-    inputs = [str(domain), str(problem), str(task)]
-    rf = compile_to_file(compile_fn, inputs, "robot", str(tmp_path / "robot.json"))
-    hf = compile_to_file(compile_fn, inputs, "human", str(tmp_path / "human.json"))
+    robot, human = compile_pair([str(domain), str(problem), str(task)])
+    assert human is not None
+    rf, hf = str(tmp_path / "robot.json"), str(tmp_path / "human.json")
+    robot.save(rf)
+    human.save(hf)
     return rf, hf
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from collections import Counter
@@ -163,40 +162,23 @@ def test_recipes() -> None:
         Recipe("<", 2)
 
 
-def test_main_simulate_with_a_stub_compiler(tmp_path: Path) -> None:
-    class Result:
-        def __init__(self, doc: dict) -> None:
-            self.doc = doc
-
-        def to_json(self) -> dict:
-            return self.doc
-
-    calls = []
-
-    def compile_fn(domain: str, problem: str, task: str, objective: str = "robot") -> Result:
-        calls.append(objective)
-        return Result(G.fork_doc() if objective == "robot" else G.fork_human_doc(False))
-
+def test_main_simulate_from_files_and_loaded_templates(tmp_path: Path) -> None:
     import io
 
+    rf = G.write(G.fork_doc(), tmp_path / "t.robot.json")
+    hf = G.write(G.fork_human_doc(False), tmp_path / "t.human.json")
     buf = io.StringIO()
-    code = main_simulate("d.pddl", "p.pddl", "t.ltl", compile_fn=compile_fn, alpha=0.0,
-                         seed=1, max_moves=12, stream=buf, workdir=str(tmp_path))
-    assert code == 0 and calls == ["robot", "human"]
+    assert main_simulate(rf, hf, alpha=0.0, seed=1, max_moves=12, stream=buf) == 0
     text = buf.getvalue()
     assert text.count("\n") > 12 and "robot: \"please do not smash c11\"" in text
-    # The same run from the compiled files, and from a CLI Namespace: the same trace.
-    rf, hf = str(tmp_path / "t.robot.json"), str(tmp_path / "t.human.json")
+    # The same run on loaded templates: the same trace.
     buf2 = io.StringIO()
-    main_simulate(rf, hf, alpha=0.0, seed=1, max_moves=12, stream=buf2)
+    main_simulate(load_templates(rf), load_templates(hf), alpha=0.0, seed=1, max_moves=12,
+                  stream=buf2)
     assert buf2.getvalue() == text
-    ns = argparse.Namespace(files=[rf, hf], alpha=0.0, seed=1, comply=1.0, max_moves=12,
-                            non_adaptive=False, no_feedback=False, log=None)
     buf3 = io.StringIO()
-    assert main_simulate(ns, stream=buf3) == 0
-    assert buf3.getvalue() == text
-    with pytest.raises(HrliError, match="at most two"):
-        main_simulate(rf, hf, rf, stream=io.StringIO())
+    main_simulate(rf, alpha=0.0, seed=1, max_moves=12, stream=buf3)
+    assert buf3.getvalue().startswith("# no human templates: the human acts uniformly at random")
 
 
 # ---------------------------------------------------------------- experiment
@@ -239,8 +221,8 @@ def test_experiment_writes_csv_and_figures(tmp_path: Path) -> None:
     assert res2.files["runs"].read_bytes() == res.files["runs"].read_bytes()
 
 
-def test_experiment_needs_files_or_a_compiler(tmp_path: Path) -> None:
-    with pytest.raises(HrliError, match="no compiled files"):
+def test_experiment_needs_compiled_files(tmp_path: Path) -> None:
+    with pytest.raises(HrliError, match="no compiled templates"):
         main_experiment("overcooked", tmp_path, log=open(tmp_path / "l", "w"))  # noqa: SIM115
     with pytest.raises(HrliError, match="unknown experiment"):
         main_experiment("chess", tmp_path)

@@ -1,19 +1,23 @@
-"""``hrli play``: compile (or load) the templates, build a session, serve it with uvicorn."""
+"""``hrli play``: build a session on compiled templates and serve it with uvicorn.
+
+The runtime reads only templates: ``hrli play DOMAIN PROBLEM TASK`` is
+compiled by the command line (through hrli's driver) and handed over as
+loaded :class:`Templates` with their JSON texts; ``--templates`` files are
+read here.
+"""
 
 from __future__ import annotations
 
-import json
 import os
 import socket
 import sys
 import threading
 import webbrowser
-from collections.abc import Callable
-from typing import IO, Any
+from collections.abc import Mapping
+from typing import Any
 
 from hrli.errors import HrliError
-from hrli.runtime.play.session import PlaySession, load_document
-from hrli.runtime.simulate import SoupSpec
+from hrli.runtime.play.session import PlaySession
 from hrli.runtime.templates import Templates, load_templates
 
 
@@ -25,104 +29,58 @@ def _read(path: str) -> str:
         raise HrliError(f"cannot read {path}: {exc.strerror}") from None
 
 
-def _compile(domain: str, problem: str | None, task: str, objective: str) -> str:
-    from hrli.driver import compile_files
-
-    paths = [p for p in (domain, problem, task) if p is not None]  # one PDDL file may hold both
-    result = compile_files(*paths, objective=objective)
-    try:
-        # without timings the same game gives the same bytes, so one stored copy (named by
-        # its hash, session.store_templates) serves every session on it
-        text = result.to_json(timings=False)
-    except TypeError:
-        text = result.to_json()
-    return text if isinstance(text, str) else json.dumps(text, sort_keys=True)
-
-
-def _task_has_human(task: str) -> bool:
-    """Does the task file have a ``human:`` formula?  (Only then is there a human task to show.)"""
-    for line in _read(task).splitlines():
-        if line.split("#", 1)[0].strip().startswith("human:"):
-            return True
-    return False
-
-
-def soup_spec_for(task: str | None) -> SoupSpec | None:
-    """The recipes of a known Overcooked scenario (hrli.runtime.experiment), by task file."""
-    if task is None:
-        return None
-    try:
-        from hrli.runtime.experiment import EXPERIMENTS, repo_root
-    except ImportError:
-        return None
-    here = os.path.realpath(task)
-    for scenarios in EXPERIMENTS.values():
-        for scen in scenarios:
-            if scen.soup is not None and os.path.realpath(repo_root() / scen.task) == here:
-                return scen.soup
-    return None
-
-
 def build_session(
-    domain: str | None,
-    problem: str | None,
-    task: str | None,
+    robot: Templates | None = None,
+    human: Templates | None = None,
     *,
     templates_json: str | None = None,
     human_json: str | None = None,
+    documents: Mapping[str, str] | None = None,
+    source: Mapping[str, Any] | None = None,
     log_dir: str | None = None,
     participant: str | None = None,
     seed: int = 0,
     alpha: float = 0.05,
     robot_delay: float = 0.6,
     window: int | None = 100,
-    compile_fn: Callable[[str, str | None, str, str], str] = _compile,
-    progress: IO[str] | None = None,
 ) -> PlaySession:
-    """The session of ``hrli play``: templates from ``templates_json`` or compiled from PDDL.
+    """The session of ``hrli play``: on loaded templates, or on ``templates_json`` files.
 
-    Compiling also compiles the human's task (roles swapped) when the task
-    file has one, so that the page can show the human's progress too.
+    ``documents`` are the JSON texts of loaded templates (kept beside the
+    logs, so that a log replays on exactly its game); ``source`` what they
+    were compiled from (the log header's ``source``).
     """
-    log = progress if progress is not None else sys.stderr
-    documents: dict[str, str] = {}
-    if templates_json is not None:
-        documents["robot"] = _read(templates_json)
-        if human_json is not None:
-            documents["human"] = _read(human_json)
-        source: dict[str, Any] = {"templates": templates_json, "human_templates": human_json}
-    else:
-        if domain is None or task is None:
+    docs: dict[str, str] = dict(documents or {})
+    if robot is None:
+        if templates_json is None:
             raise HrliError("hrli play needs DOMAIN PROBLEM TASK, or --templates JSON")
-        print("compiling the robot's task ...", file=log)
-        documents["robot"] = compile_fn(domain, problem, task, "robot")
-        if _task_has_human(task):
-            print("compiling the human's task ...", file=log)
-            documents["human"] = compile_fn(domain, problem, task, "human")
-        source = {"domain": domain, "problem": problem, "task": task}
-    rt: Templates
-    ht: Templates | None = None
-    if templates_json is not None:
+        docs["robot"] = _read(templates_json)
+        if human_json is not None:
+            docs["human"] = _read(human_json)
         # by path, so that the file's name shows in messages and in the log header
-        rt = load_templates(templates_json)
-        ht = load_templates(human_json) if human_json is not None else None
-    else:
-        rt = load_templates(load_document(documents["robot"]))
-        if "human" in documents:
-            ht = load_templates(load_document(documents["human"]))
+        robot = load_templates(templates_json)
+        human = load_templates(human_json) if human_json is not None else None
+        source = {"templates": templates_json, "human_templates": human_json}
     return PlaySession(
-        rt,
-        ht,
+        robot,
+        human,
         alpha=alpha,
         seed=seed,
         window=window,
         participant=participant,
         log_dir=log_dir,
-        documents=documents,
+        documents=docs,
         source=source,
         robot_delay=robot_delay,
-        soup=soup_spec_for(task),
     )
+
+
+def check_play_address(host: str, port: int) -> None:
+    """A port in 1..65535 that can be bound (checked before compiling: a busy port should
+    not cost a compilation)."""
+    if not 0 < port < 65536:
+        raise HrliError(f"--port must be in 1..65535, not {port}")
+    check_port(host, port)
 
 
 def check_port(host: str, port: int) -> None:
@@ -139,10 +97,12 @@ def check_port(host: str, port: int) -> None:
 
 
 def main_play(
-    domain: str | None,
-    problem: str | None,
-    task: str | None,
+    robot: Templates | None = None,
+    human: Templates | None = None,
     *,
+    documents: Mapping[str, str] | None = None,
+    source: Mapping[str, Any] | None = None,
+    title: str | None = None,
     port: int = 8765,
     host: str = "127.0.0.1",
     open_browser: bool = True,
@@ -155,10 +115,12 @@ def main_play(
     human_json: str | None = None,
     window: int | None = 100,
 ) -> int:
-    """``hrli play DOMAIN PROBLEM TASK``: serve the game on ``host:port`` until Ctrl-C.
+    """``hrli play``: serve the game on ``host:port`` until Ctrl-C.
 
-    Returns the exit code (0).  User errors (bad files, bad options, a port
-    in use) raise :class:`hrli.errors.HrliError`.
+    The templates are loaded ones (``robot``, ``human`` with their
+    ``documents``) or files (``templates_json``, ``human_json``).  Returns
+    the exit code (0).  User errors (bad files, bad options, a port in use)
+    raise :class:`hrli.errors.HrliError`.
     """
     try:
         import uvicorn
@@ -167,19 +129,15 @@ def main_play(
     except ImportError as exc:
         raise HrliError(
             f"hrli play needs starlette and uvicorn ({exc.name} is missing): "
-            "pip install starlette uvicorn"
+            "pip install 'hrli[play]'"
         ) from None
-    if not 0 < port < 65536:
-        raise HrliError(f"--port must be in 1..65535, not {port}")
-    check_port(host, port)  # before compiling: a busy port should not cost a compilation
+    check_play_address(host, port)
     session = build_session(
-        domain, problem, task, templates_json=templates_json, human_json=human_json,
-        log_dir=log_dir, participant=participant, seed=seed, alpha=alpha,
-        robot_delay=robot_delay, window=window,
+        robot, human, templates_json=templates_json, human_json=human_json,
+        documents=documents, source=source, log_dir=log_dir, participant=participant,
+        seed=seed, alpha=alpha, robot_delay=robot_delay, window=window,
     )
-    title = os.path.basename(os.path.dirname(os.path.abspath(domain))) if domain else (
-        os.path.basename(templates_json or "game")
-    )
+    title = title or os.path.basename(templates_json or "game")
     app = create_app(session, title=title, allowed_hosts=default_hosts(host, port))
     config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
     server = uvicorn.Server(config)

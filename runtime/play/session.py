@@ -1,17 +1,16 @@
 """One person's play session: the human side clicked in a browser, the robot of Section IV-C.
 
-The session is the browser-free core of ``hrli play`` (issue 6).  It drives
-exactly the runtime that ``hrli simulate`` uses, on the same JSON: a
-:class:`~hrli.runtime.tracker.Tracker` follows the game of the robot's file,
-:class:`~hrli.runtime.robot.Robot` picks the robot's moves (uniformly among
-Π_r-allowed edges, DESIGN.md §6) and
-:class:`~hrli.runtime.feedback.FeedbackMonitor` watches the person against
-Π_h and decides what the robot says.  The only difference from the
+The session is the browser-free core of ``hrli play``.  It drives exactly
+the loop that ``hrli simulate`` uses, on the same JSON: an
+:class:`~hrli.runtime.interaction.Interaction` around a
+:class:`~hrli.runtime.controller.Controller`, which picks the robot's moves
+(uniformly among Π_r-allowed actions, Section IV-C) and watches the person
+against Π_h to decide what the robot says.  The only difference from the
 simulator is that the human's move comes from a click.
 
-Turn protocol.  At a human vertex the session computes the feedback once
-(:meth:`FeedbackMonitor.advise`) and freezes it: what the page shows is what
-the log records.  A human move is recorded, then the game waits at the
+Turn protocol.  At a human vertex the controller computes the feedback once,
+when the turn begins, and freezes it: what the page shows is what the log
+records.  A human move is recorded, then the game waits at the
 robot's vertex until :meth:`PlaySession.robot_move` is called (the page calls
 it after ``--robot-delay`` seconds), so a person always sees the state their
 own move produced before the robot answers.  There is no undo: taking a move
@@ -42,16 +41,15 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.controller import Controller, NotYourTurn
 from hrli.runtime.events import EVENTS_FORMAT, EVENTS_VERSION, StepEvent, dumps_line
-from hrli.runtime.feedback import NO_FEEDBACK, Feedback, FeedbackMonitor
-from hrli.runtime.robot import Robot
-from hrli.runtime.simulate import GoalSpec, SoupSpec
-from hrli.runtime.templates import HUMAN, ROBOT, Templates, action_words
-from hrli.runtime.tracker import Tracker
+from hrli.runtime.feedback import Feedback, FeedbackMonitor
+from hrli.runtime.interaction import Interaction, SoupSpec, check_same_game
+from hrli.runtime.templates import HUMAN, Templates, action_words
+from hrli.runtime.tracker import ActionNotAvailable
 
 #: Keys a play log adds to each step line beyond :class:`StepEvent`'s fields.
 EXTRA_STEP_KEYS = ("time", "shown")
-_DELIVERED = re.compile(r"\(\s*delivered\s+\S*?(\d+)\s*\)")
 _SAFE_ID = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 
@@ -161,27 +159,8 @@ def store_templates(log_dir: str, text: str, role: str) -> str:
     return name
 
 
-def soup_onions(atoms: tuple[str, ...]) -> int | None:
-    """The onions of the soup delivered by the move that reached ``atoms`` (Overcooked)."""
-    for a in atoms:
-        m = _DELIVERED.fullmatch(a)
-        if m:
-            return int(m.group(1))
-    return None
-
-
-def check_same_game(rt: Templates, ht: Templates) -> None:
-    """The robot's and the human's files must be built on one state graph (as in simulate)."""
-    if rt.objective != "robot":
-        raise HrliError("the robot's templates file must have objective 'robot'")
-    if ht.objective != "human":
-        raise HrliError("the human's templates file must have objective 'human'")
-    if rt.state_atoms is None or ht.state_atoms is None or len(rt.state_atoms) != len(
-        ht.state_atoms
-    ):
-        raise HrliError("the robot's and the human's files are not built on the same state graph")
-    if int(rt.vertex_state[rt.initial]) != int(ht.vertex_state[ht.initial]):
-        raise HrliError("the robot's and the human's files start in different domain states")
+#: deliveries read from ``(delivered oK)`` atoms, judged by each task's goals (no recipe text)
+DELIVERIES = SoupSpec()
 
 
 class PlaySession:
@@ -191,7 +170,9 @@ class PlaySession:
     optionally the human's own file (``objective: human``, same state graph),
     used only to show progress on the human's task.  ``documents`` are the
     JSON texts of the files (stored next to the logs so that a log can be
-    replayed on exactly the game it was played on).
+    replayed on exactly the game it was played on).  ``soup`` says how a
+    delivered soup shows in a state (by default ``(delivered oK)``); without
+    recipes a soup meets a task when its delivery reaches a goal of the task.
     """
 
     def __init__(
@@ -207,7 +188,7 @@ class PlaySession:
         documents: Mapping[str, str] | None = None,
         source: Mapping[str, Any] | None = None,
         robot_delay: float = 0.6,
-        soup: SoupSpec | None = None,
+        soup: SoupSpec | None = DELIVERIES,
         clock: Callable[[], str] = utc_now,
     ) -> None:
         if robot.objective != "robot":
@@ -230,8 +211,6 @@ class PlaySession:
         self.soup = soup
         self.clock = clock
         self.lock = threading.RLock()
-        self._robot_goal = GoalSpec().reader(robot)
-        self._human_goal = GoalSpec().reader(human) if human is not None else None
         self.stored: dict[str, str] = {}
         self.digests: dict[str, str] = {}
         if log_dir is not None:
@@ -254,15 +233,12 @@ class PlaySession:
     def _start_game(self) -> None:
         self.game += 1
         self.seed = self.base_seed + self.game - 1
-        self.tracker = Tracker(self.t)
-        self.htracker = Tracker(self.ht) if self.ht is not None else None
-        self.robot = Robot(self.t, self.seed)
-        self.monitor = FeedbackMonitor(self.t, self.alpha, window=self.window)
-        self.step = 0
+        self.controller = Controller(self.t, alpha=self.alpha, seed=self.seed,
+                                     window=self.window)
+        self.interaction = Interaction(self.controller, self.ht, soup=self.soup,
+                                       log_atoms=True)
         self.progress = Progress()
         self.last: dict[str, StepEvent | None] = {"human": None, "robot": None}
-        self.events: list[StepEvent] = []
-        self._feedback: Feedback | None = None
         self._shown: str | None = None
         self.started = self.clock()
         self._enter_turn()
@@ -311,32 +287,44 @@ class PlaySession:
                 self.log = None
 
     def _enter_turn(self) -> None:
-        """Freeze the feedback of a human turn the moment the turn begins."""
-        v = self.tracker.vertex
-        if int(self.t.owner[v]) == HUMAN:
-            self._feedback = self.monitor.advise(v)
-            self._shown = self.clock()
-        else:
-            self._feedback = None
-            self._shown = None
+        """Note when a human turn begins (the controller has frozen its feedback)."""
+        self._shown = self.clock() if self.controller.turn == "human" else None
 
     # ------------------------------------------------------------ queries
     @property
+    def step(self) -> int:
+        """Moves made in this game."""
+        return len(self.controller.history)
+
+    @property
+    def events(self) -> list[StepEvent]:
+        return self.interaction.events
+
+    @property
+    def vertex(self) -> int:
+        """The current vertex (a position in the robot's file)."""
+        return self.controller.vertex
+
+    @property
+    def monitor(self) -> FeedbackMonitor:
+        return self.controller.monitor
+
+    @property
     def turn(self) -> str:
-        return "human" if int(self.t.owner[self.tracker.vertex]) == HUMAN else "robot"
+        return self.controller.turn
 
     @property
     def feedback(self) -> Feedback:
-        return self._feedback if self._feedback is not None else NO_FEEDBACK
+        """The feedback of this human turn, as the monitor recorded it."""
+        return self.controller.feedback().record
 
     @property
     def atoms(self) -> tuple[str, ...]:
-        g = self.tracker.state
-        return self.t.atoms(g) if g is not None else ()
+        return tuple(self.controller.state)
 
     def human_actions(self) -> list[ActionView]:
         """The person's actions now (empty at the robot's turn), in edge-id order."""
-        v = self.tracker.vertex
+        v = self.controller.vertex
         if int(self.t.owner[v]) != HUMAN:
             return []
         fb = self.feedback
@@ -353,21 +341,19 @@ class PlaySession:
         ]
 
     def robot_goal_now(self) -> bool:
-        return bool(self._robot_goal(self.tracker.vertex))
+        return self.interaction.robot_goal_now()
 
     def human_goal_now(self) -> bool | None:
-        if self._human_goal is None or self.htracker is None:
-            return None
-        return bool(self._human_goal(self.htracker.vertex))
+        return self.interaction.human_goal_now() if self.ht is not None else None
 
     # ------------------------------------------------------------ moves
     def set_alpha(self, alpha: float) -> None:
-        """Change α.  Like every input of the monitor it counts from the next human move on."""
+        """Change α.  Like every input of the monitor it counts from the next human turn on."""
         if not 0.0 <= alpha <= 1.0:
             raise PlayError(f"alpha must lie in [0, 1], not {alpha}")
         with self.lock:
             self.alpha = alpha
-            self.monitor.alpha = alpha
+            self.controller.alpha = alpha
 
     def _check_step(self, step: int | None) -> None:
         if step is not None and step != self.step:
@@ -379,114 +365,46 @@ class PlaySession:
         """The person takes ``action`` (PDDL name, with or without parentheses)."""
         with self.lock:
             self._check_step(step)
-            v = self.tracker.vertex
-            if int(self.t.owner[v]) != HUMAN:
-                raise PlayError("it is the robot's turn", 409)
-            edge = self.t.find_edge(v, action)
-            if edge is None:  # a bare game names its edges "move to vertex N"
-                want = action_words(action)
-                named = [int(e) for e in self.t.out_edges(v) if self.t.edge_name(int(e)) == want]
-                edge = named[0] if named else None
-            if edge is None:
-                raise PlayError(f"{action_words(action)!r} is not one of your actions now")
-            fb = self.feedback
-            name = self.t.edge_name(edge)
-            complied: bool | None = None
-            if fb.given:
-                complied = name not in fb.prohibited and (not fb.requested or name in fb.requested)
-            return self._move(edge, "human", fb, complied, tier=1)
+            try:
+                return self._record(self.interaction.human(action))
+            except NotYourTurn:
+                raise PlayError("it is the robot's turn", 409) from None
+            except ActionNotAvailable:
+                raise PlayError(
+                    f"{action_words(action)!r} is not one of your actions now"
+                ) from None
 
     def robot_move(self, step: int | None = None) -> StepEvent:
-        """The robot's move: a uniformly random Π_r-allowed edge (hrli.runtime.robot)."""
+        """The robot's move: a uniformly random Π_r-allowed action (Section IV-C)."""
         with self.lock:
             self._check_step(step)
-            v = self.tracker.vertex
-            if int(self.t.owner[v]) != ROBOT:
-                raise PlayError("it is your turn, not the robot's", 409)
-            choice = self.robot.choose(v)
-            return self._move(choice.edge, "robot", NO_FEEDBACK, None, tier=choice.tier)
+            try:
+                return self._record(self.interaction.robot())
+            except NotYourTurn:
+                raise PlayError("it is your turn, not the robot's", 409) from None
 
-    def _move(
-        self, edge: int, mover: str, fb: Feedback, complied: bool | None, tier: int
-    ) -> StepEvent:
-        t = self.t
-        v = self.tracker.vertex
-        g = self.tracker.state
-        he: int | None = None
-        if self.htracker is not None and self.ht is not None:
-            # Look the move up in the human's file before changing anything, so that a
-            # mismatch leaves the game as it was.
-            action = t.action[edge]
-            he = self.ht.find_edge(self.htracker.vertex, action) if action is not None else None
-            if he is None:
-                raise HrliError(
-                    f"{t.edge_name(edge)!r} is a move of the robot's file but not of the "
-                    "human's (the files are not built on the same state graph)"
-                )
-        violations = self.monitor.record(edge)
-        self.tracker.step_edge(edge)
-        if self.htracker is not None and he is not None:
-            self.htracker.step_edge(he)
-        w = self.tracker.vertex
-        g2 = self.tracker.state
-        atoms = t.atoms(g2) if g2 is not None else ()
-        onions = self.soup.read(atoms) if self.soup is not None else soup_onions(atoms)
-        s_robot = s_human = None
-        if onions is not None and self.soup is not None:
-            s_robot, s_human = self.soup.robot.accepts(onions), self.soup.human.accepts(onions)
-        robot_goal = bool(self._robot_goal(w))
-        human_goal = bool(
-            self._human_goal is not None
-            and self.htracker is not None
-            and self._human_goal(self.htracker.vertex)
-        )
-        ev = StepEvent(
-            step=self.step,
-            mover=mover,
-            vertex=int(t.vertex_id[v]),
-            state=g,
-            action=t.action[edge],
-            edge=edge,
-            next_state=g2,
-            alpha=self.alpha,
-            frequency=round(self.monitor.frequency, 6),
-            feedback_on=self.monitor.on,
-            feedback=fb.messages,
-            requested=fb.requested,
-            prohibited=fb.prohibited,
-            unsafe=fb.unsafe,
-            complied=complied,
-            violations=tuple(x.to_json() for x in violations),
-            tier=tier,
-            robot_goal=robot_goal,
-            human_goal=human_goal,
-            soup=onions,
-            soup_robot=s_robot,
-            soup_human=s_human,
-            atoms=tuple(atoms),
-        )
+    def _record(self, ev: StepEvent) -> StepEvent:
+        """Count the move in the progress panel and log it."""
         p = self.progress
         p.moves += 1
-        p.robot_goals += robot_goal
-        p.human_goals += human_goal
-        if onions is not None:
-            p.soups[onions] = p.soups.get(onions, 0) + 1
-            p.soups_robot += bool(s_robot)
-            p.soups_human += bool(s_human)
-        if mover == "human":
+        p.robot_goals += ev.robot_goal
+        p.human_goals += ev.human_goal
+        if ev.soup is not None:
+            p.soups[ev.soup] = p.soups.get(ev.soup, 0) + 1
+            p.soups_robot += bool(ev.soup_robot)
+            p.soups_human += bool(ev.soup_human)
+        if ev.mover == "human":
             p.human_moves += 1
-            p.violating_moves += bool(violations)
+            p.violating_moves += bool(ev.violations)
             p.frequencies.append(self.monitor.frequency)
-            if fb.given:
+            if ev.feedback:
                 p.feedback_turns += 1
-                p.complied += bool(complied)
-                p.ignored += not complied
+                p.complied += bool(ev.complied)
+                p.ignored += not ev.complied
         when = self.clock()
         if self.log is not None:
-            self.log.step(ev, when=when, shown=self._shown if mover == "human" else None)
-        self.events.append(ev)
-        self.last[mover] = ev
-        self.step += 1
+            self.log.step(ev, when=when, shown=self._shown if ev.mover == "human" else None)
+        self.last[ev.mover] = ev
         self._enter_turn()
         return ev
 
@@ -500,8 +418,8 @@ class PlaySession:
                 "game": self.game,
                 "step": self.step,
                 "turn": self.turn,
-                "vertex": int(self.t.vertex_id[self.tracker.vertex]),
-                "state": self.tracker.state,
+                "vertex": int(self.t.vertex_id[self.controller.vertex]),
+                "state": self.controller.state_index,
                 "atoms": list(self.atoms),
                 "actions": [
                     {
@@ -532,7 +450,7 @@ class PlaySession:
                     "complied": self.progress.complied,
                     "robot_goals": self.progress.robot_goals,
                     "human_goals": self.progress.human_goals
-                    if self._human_goal is not None
+                    if self.ht is not None
                     else None,
                     "soups": {str(k): n for k, n in sorted(self.progress.soups.items())},
                 },

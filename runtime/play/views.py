@@ -417,7 +417,7 @@ class GenericView:
             w = words(atom)
             groups.setdefault(w[0], []).append(" ".join(w[1:]) or "true")
         if not groups:
-            t, v = session.t, session.tracker.vertex
+            t, v = session.t, session.vertex
             if t.state_atoms is None:  # a bare parity game: only vertices have names
                 name = t.vertex_name[v]
                 label = f" ({escape(name)})" if name else ""
@@ -480,11 +480,9 @@ def progress_panel(session: PlaySession) -> str:
         soups = ", ".join(
             f"{n}× {k} onion{'s' if k != 1 else ''}" for k, n in sorted(p.soups.items())
         )
-        if session.soup is not None:
-            soups += (
-                f" — robot's recipe {session.soup.robot} met {p.soups_robot}×, "
-                f"yours {session.soup.human} met {p.soups_human}×"
-            )
+        soups += f" — meeting the robot's task {p.soups_robot}×"
+        if session.ht is not None:
+            soups += f", yours {p.soups_human}×"
         rows.append(f"<tr><th>soups</th><td>{escape(soups)}</td></tr>")
     freq = session.monitor.frequency
     state = "on" if session.monitor.on else "off"
