@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -25,6 +27,7 @@ from hrli.errors import HrliError
 
 if TYPE_CHECKING:
     from hrli.driver import Compilation, CompileOptions, CompileResult
+    from hrli.runtime.templates import Templates
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -39,7 +42,8 @@ def _compile_arguments(p: argparse.ArgumentParser, *, dump: bool = False) -> Non
         "files",
         nargs="+",
         metavar="FILE",
-        help="domain.pddl and problem.pddl (or one file with both), then task.ltl",
+        help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
+        "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
     _pipeline_arguments(p)
     if dump:
@@ -92,7 +96,7 @@ def _pipeline_arguments(p: argparse.ArgumentParser, *, objective: bool = True) -
     )
     p.add_argument(
         "--ltl-timeout",
-        type=float,
+        type=_positive_seconds,
         default=60.0,
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
@@ -199,18 +203,42 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--host", default="127.0.0.1")
+    p.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="another name the page may be reached by (the Host header is always checked; "
+        "with --host 0.0.0.0 this machine's names are allowed)",
+    )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
     p.add_argument("--participant", metavar="ID")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=float, default=0.6, metavar="SECONDS")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
     p.set_defaults(run=cmd_play)
 
-    p = sub.add_parser("replay", help="re-run a logged session and check it replays faithfully")
-    p.add_argument("log", metavar="LOG")
-    p.add_argument("--templates", metavar="JSON")
-    p.add_argument("--plot", metavar="PNG")
+    p = sub.add_parser(
+        "replay",
+        help="re-run a logged session and check it replays faithfully",
+        description="Recompute every field of a log written by simulate --log, experiment "
+        "--events or play, with a fresh controller, and report every disagreement (exit 1). "
+        "The summary printed is the recomputed one.",
+    )
+    p.add_argument("log", metavar="LOG", help="an hrli-events log (JSON lines)")
+    p.add_argument(
+        "--templates",
+        metavar="JSON",
+        help="the robot's templates file (default: the one the log names, beside the log; "
+        "its SHA-256 must match the log's)",
+    )
+    p.add_argument(
+        "--human-templates",
+        metavar="JSON",
+        help="the human's templates file, to check the human's goal (default: as the log names)",
+    )
+    p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
     p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
@@ -250,7 +278,35 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("every-skip", "repeat-skip", "lasso"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
+    p.add_argument(
+        "--domains",
+        metavar="DIR",
+        help="read the scenario files from DIR, a copy made with 'hrli examples DIR' "
+        "(default: the bundled domains)",
+    )
+    p.add_argument(
+        "--layout",
+        metavar="LAYOUT",
+        help="overcooked: play the scenarios on this Overcooked-AI layout (a bundled name or "
+        "a .layout file) in Overcooked-AI's simulator (docs/overcooked-ai.md)",
+    )
     p.set_defaults(run=cmd_experiment)
+
+    from hrli.overcooked_cli import add_parsers as add_overcooked_parsers
+
+    add_overcooked_parsers(sub)
+
+    p = sub.add_parser(
+        "examples",
+        help="copy the bundled domains into a directory, for editing",
+        description="Copy every bundled domain (PDDL domain, problems, tasks) into "
+        "DIR/<name>/. The copy is used like the original: 'hrli compile DIR/gridworld'.",
+    )
+    p.add_argument("dir", nargs="?", metavar="DIR", help="where to copy the domains")
+    p.add_argument("--list", action="store_true", help="list the bundled names instead")
+    p.add_argument("--force", action="store_true", help="overwrite files that differ")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(run=cmd_examples)
     return parser
 
 
@@ -304,7 +360,8 @@ def _compile_options(args: argparse.Namespace) -> CompileOptions:
 def cmd_compile(args: argparse.Namespace) -> int:
     from hrli.driver import Compilation, read_inputs
 
-    inputs = read_inputs(args.files)
+    stem = _name_stem(args.files)
+    inputs = read_inputs(_inputs(args.files))
     options = _compile_options(args)
     if args.check:
         return _check(Compilation(inputs, options, objectives=()))
@@ -314,7 +371,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         return _classical_stats(Compilation(inputs, options, objectives=()))
     with Compilation(inputs, options, objectives=(args.objective,)) as run:
         result = run.result(args.objective)
-    out = args.output or (Path(inputs.task[0]).stem + ".templates.json")
+    out = args.output or ((stem or Path(inputs.task[0]).stem) + ".templates.json")
     result.save(out, timings=not args.no_timings, hoa=args.hoa, pg=args.pg)
     stats = result.stats
     if args.stats:
@@ -412,7 +469,7 @@ def _looks_like_hoa(path: str) -> bool:
 def cmd_dump(args: argparse.Namespace) -> int:
     from hrli.dump import dump
 
-    return dump(args.files, args.until, sys.stdout, args.sample,
+    return dump(_inputs(args.files), args.until, sys.stdout, args.sample,
                 options=_compile_options(args), objective=args.objective)
 
 
@@ -428,7 +485,7 @@ def _compile_for_runtime(
     """Both objectives' templates from one grounding (the runtime reads only templates)."""
     from hrli.driver import compile_pair, read_inputs
 
-    inputs = read_inputs(files)
+    inputs = read_inputs(_inputs(files))
     if inputs.task is None:
         raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
     _say(args, "hrli: compiling the robot's and the human's tasks ...")
@@ -436,24 +493,36 @@ def _compile_for_runtime(
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hrli.runtime.simulate import main_simulate
-
     files = list(args.files)
-    note = ""
-    if all(f.endswith(".json") for f in files):
+    if all(f.endswith(".json") and Path(f).is_file() for f in files):
         if len(files) > 2:
             raise HrliError("give at most two templates files: the robot's, then the human's")
-        robot: object = files[0]
-        human: object = files[1] if len(files) == 2 else None
-    else:
-        robot_result, human_result = _compile_for_runtime(files, args)
-        robot = robot_result.load()
-        human = human_result.load() if human_result is not None else None
-        if human is None:
-            note = "# the task has no 'human:' formula: the human acts uniformly at random\n"
+        return _simulate(args, files[0], files[1] if len(files) == 2 else None)
+    robot, human = _compile_for_runtime(files, args)
+    note = "" if human is not None else (
+        "# the task has no 'human:' formula: the human acts uniformly at random\n")
+    if args.log is None:
+        return _simulate(args, robot.load(), human.load() if human is not None else None, note)
+    # A log keeps a copy of the templates files it was played on (a replay needs no
+    # recompiling), so the run reads them from files, which go with the directory.
+    with tempfile.TemporaryDirectory(prefix="hrli-simulate-") as tmp:
+        paths = []
+        for role, result in (("robot", robot), ("human", human)):
+            if result is not None:
+                paths.append(str(Path(tmp) / f"{role}.templates.json"))
+                result.save(paths[-1], timings=False)
+        return _simulate(args, paths[0], paths[1] if len(paths) > 1 else None, note)
+
+
+def _simulate(
+    args: argparse.Namespace, robot: str | Templates, human: str | Templates | None,
+    note: str = "",
+) -> int:
+    from hrli.runtime.simulate import main_simulate
+
     return main_simulate(
-        robot,  # type: ignore[arg-type]
-        human,  # type: ignore[arg-type]
+        robot,
+        human,
         alpha=args.alpha,
         seed=args.seed,
         max_moves=args.max_moves,
@@ -469,26 +538,81 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    from hrli.runtime.experiment import (
-        compiled_paths,
-        main_experiment_cli,
-        repo_root,
-        select_scenarios,
-    )
+    from hrli.domains import root as bundled_root
+    from hrli.driver import save_pair
+    from hrli.runtime.experiment import compiled_paths, main_experiment_cli, select_scenarios
 
+    if args.layout is not None:
+        from hrli.overcooked_cli import cmd_experiment_layout
+
+        return cmd_experiment_layout(args)
+    root = Path(args.domains or str(bundled_root()))
     out = args.out or "results"
     files: dict[str, tuple[str, str]] = {}
     for scen in select_scenarios(args.name, args.scenarios):
-        root = repo_root()
-        inputs = [str(root / scen.domain), str(root / scen.problem), str(root / scen.task)]
-        robot, human = _compile_for_runtime(inputs, args)
-        if human is None:
-            raise HrliError(f"{scen.task}: the scenario's task has no 'human:' formula")
-        paths = compiled_paths(out, args.name, scen)
-        robot.save(paths[0], timings=False)
-        human.save(paths[1], timings=False)
-        files[scen.name] = paths
+        _say(args, f"hrli: compiling scenario {scen.name} (the robot's and the human's task) ...")
+        files[scen.name] = save_pair(
+            _inputs([str(root / scen.domain), str(root / scen.problem), str(root / scen.task)]),
+            *compiled_paths(out, args.name, scen),
+            _compile_options(args),
+        )
     return main_experiment_cli(args, files=files)
+
+
+def _name_stem(files: Sequence[str]) -> str | None:
+    """``overcooked-compatible`` for ``overcooked:compatible``: the default output's name."""
+    from hrli.domains import is_name
+
+    for arg in files:
+        if is_name(arg):
+            return arg.replace(":", "-").replace("@", "-")
+        if Path(arg).is_dir():
+            return Path(arg).resolve().name
+    return None
+
+
+def _inputs(files: Sequence[str]) -> list[str]:
+    """Input arguments with bundled domain names (and domain directories) expanded."""
+    from hrli.domains import expand_inputs
+
+    return expand_inputs(files)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    from hrli.domains import bundled, copy_examples
+
+    if args.list:
+        for name, domain in bundled().items():
+            tasks = ", ".join(f"{name}:{t}" if t else name for t in sorted(domain.tasks))
+            problems = ", ".join(f"@{p}" for p in sorted(domain.problems) if p)
+            more = f"; problems {problems}" if problems else ""
+            print(f"{name}: tasks {tasks or '(none)'}{more}")
+        return EXIT_OK
+    if args.dir is None:
+        raise HrliError("hrli examples needs a target directory (or --list)")
+    written = copy_examples(args.dir, force=args.force)
+    _say(args, f"hrli: copied {len(written)} files into {args.dir}")
+    return EXIT_OK
+
+
+def _seconds(text: str, *, zero: bool) -> float:
+    """A finite number of seconds (``nan``, ``inf`` and negatives are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+        bound = "zero or more" if zero else "more than zero"
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds, {bound}: {text!r}")
+    return value
+
+
+def _positive_seconds(text: str) -> float:
+    return _seconds(text, zero=False)
+
+
+def _delay_seconds(text: str) -> float:
+    return _seconds(text, zero=True)
 
 
 def _alphas(text: str) -> list[float]:
@@ -523,9 +647,12 @@ def cmd_play(args: argparse.Namespace) -> int:
                 documents[role] = result.to_json(timings=False)
         robot = robot_result.load()
         human = human_result.load() if human_result is not None else None
-        source = robot_result.source
-        first_pddl = next(f for f in source["files"] if f != source["task"])
-        title = Path(first_pddl).resolve().parent.name
+        files = robot_result.source["files"]
+        task = robot_result.source["task"]
+        pddl = [f for f in files if f != task]
+        source = {"domain": pddl[0], "problem": pddl[1] if len(pddl) > 1 else None,
+                  "task": task}
+        title = Path(pddl[0]).resolve().parent.name
     elif args.templates is None:
         raise HrliError("hrli play needs DOMAIN PROBLEM TASK, or --templates JSON")
     return int(
@@ -545,15 +672,23 @@ def cmd_play(args: argparse.Namespace) -> int:
             robot_delay=args.robot_delay,
             templates_json=args.templates,
             human_json=args.human_templates,
+            allow_hosts=args.allow_host,
         )
         or 0
     )
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hrli.runtime.play import main_replay
+    from hrli.runtime.replay import main_replay
 
-    return int(main_replay(args.log, templates=args.templates, plot=args.plot))
+    return int(
+        main_replay(
+            args.log,
+            templates=args.templates,
+            human_templates=args.human_templates,
+            plot=args.plot,
+        )
+    )
 
 
 # ---------------------------------------------------------------------------

@@ -17,6 +17,7 @@ two versions.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -82,8 +83,11 @@ class CompileOptions:
             raise HrliError(f"dead_end must be 'wait', 'lose' or 'error', not {self.dead_end!r}")
         if self.max_states < 1:
             raise HrliError(f"max_states must be positive, not {self.max_states}")
-        if not self.ltl_timeout > 0:
-            raise HrliError(f"ltl_timeout must be positive, not {self.ltl_timeout}")
+        if not (isinstance(self.ltl_timeout, (int, float)) and math.isfinite(self.ltl_timeout)
+                and self.ltl_timeout > 0):
+            raise HrliError(
+                f"ltl_timeout must be a positive number of seconds, not {self.ltl_timeout}"
+            )
 
 
 @dataclass(frozen=True)
@@ -217,10 +221,9 @@ class Compilation:
         self.close()
 
     def close(self) -> None:
-        """Stop the Spot processes that were started but not (or no longer) needed."""
+        """Stop every Spot process whose result was not collected (errors, Ctrl-C, SIGTERM)."""
         for translator in self._translators.values():
             translator.close()
-        self._translators.clear()
 
     # ---------------------------------------------------------------- parse
     def parse(self) -> Parsed:
@@ -236,7 +239,8 @@ class Compilation:
             )
             task = None
             if self.inputs.task is not None:
-                from hrli.compiler.task import expand, parse_task, propositions
+                from hrli.compiler.task import parse_task
+                from hrli.compiler.task_query import expand, propositions
 
                 name, text = self.inputs.task
                 task = parse_task(text, name, domain, problem)
@@ -249,8 +253,8 @@ class Compilation:
             for objective in list(self._translators):
                 if _formula(task, objective) is not None:
                     self._submit(objective)
-                else:
-                    self._translators.pop(objective).close()
+                else:  # no formula for this objective: its Spot process is not needed
+                    self._translators[objective].close()
         return self._parsed
 
     @property
@@ -281,11 +285,11 @@ class Compilation:
         if formula is None:
             assert self.inputs.task is not None
             raise HrliError(f"{self.inputs.task[0]}: the task has no '{objective}:' formula")
-        translator = self._translators.pop(objective, None)
-        if translator is None:
+        translator = self._translators.get(objective)
+        if translator is None or translator.used:
             from hrli.compiler.automaton import Translator
 
-            translator = Translator()
+            translator = self._translators[objective] = Translator()
         with self.timers[objective].stage("automaton"):
             self._pending[objective] = translator.submit(
                 formula, self._names, self.options.ltl_timeout
@@ -624,6 +628,28 @@ def compile_pair(
         robot = run.result("robot")
         human = run.result("human") if run.has_objective("human") else None
     return robot, human
+
+
+def save_pair(
+    inputs: Inputs | Sequence[str | os.PathLike[str]],
+    robot_path: str | os.PathLike[str],
+    human_path: str | os.PathLike[str],
+    options: CompileOptions | None = None,
+) -> tuple[str, str]:
+    """Compile both objectives from one grounding and write their templates files.
+
+    Without timings, so one game always gives the same bytes.  The task
+    must have a ``human:`` formula (a simulated human needs its own task).
+    """
+    if not isinstance(inputs, Inputs):
+        inputs = read_inputs(inputs)
+    robot, human = compile_pair(inputs, options)
+    if human is None:
+        task = inputs.task[0] if inputs.task else "the task"
+        raise HrliError(f"{task}: the task has no 'human:' formula (the simulated human's task)")
+    robot.save(robot_path, timings=False)
+    human.save(human_path, timings=False)
+    return os.fspath(robot_path), os.fspath(human_path)
 
 
 def compile_text(

@@ -32,7 +32,7 @@ import math
 import os
 import random
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,13 +40,10 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
-from hrli.runtime.interaction import ACCEPTING
+from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
-    GoalSpec,
-    Recipe,
     RunResult,
     SoupsDelivered,
-    SoupSpec,
     simulate,
 )
 
@@ -59,7 +56,9 @@ MAX_WORKERS = 2  # the machine is shared: never more than two processes
 class Scenario:
     """One row of an experiment: the PDDL files and how to read its outcomes.
 
-    Paths are relative to the repository root.  ``soup`` set: the metrics
+    Paths are relative to the directory of the domains (the bundled ones,
+    package ``hrli.domains``, or a copy made with ``hrli examples``), which
+    the caller passes as ``root``.  ``soup`` set: the metrics
     are % of delivered soups meeting each recipe and runs stop after
     ``soups`` deliveries; ``soup`` None: the metrics are the % of moves that
     reach a goal of each task (``robot_goal``/``human_goal``).
@@ -70,17 +69,17 @@ class Scenario:
     problem: str
     task: str
     soup: SoupSpec | None = None
-    robot_goal: GoalSpec = ACCEPTING
-    human_goal: GoalSpec = ACCEPTING
+    robot_goal: GoalSpec = GoalSpec()
+    human_goal: GoalSpec = GoalSpec()
     description: str = ""
 
 
-_OC = "domains/overcooked"
+_OC = "overcooked"
 _SHOW = {"==": "=", ">=": ">=", "<=": "<="}
 
 
 def _overcooked(name: str, robot: Recipe, human: Recipe) -> Scenario:
-    """One Table I scenario: ``domains/overcooked/task-<name>.ltl`` on the cramped room."""
+    """One Table I scenario: ``overcooked/task-<name>.ltl`` on the cramped room."""
     return Scenario(
         name,
         f"{_OC}/domain.pddl",
@@ -96,9 +95,9 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
     "gridworld": (
         Scenario(
             "gridworld",
-            "domains/gridworld/domain.pddl",
-            "domains/gridworld/problem.pddl",
-            "domains/gridworld/task.ltl",
+            "gridworld/domain.pddl",
+            "gridworld/problem.pddl",
+            "gridworld/task.ltl",
             description="robot G F (adj & major), human G F diag (paper, Example 3)",
         ),
     ),
@@ -109,10 +108,6 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
         _overcooked("compatible", Recipe(">=", 2), Recipe("<=", 2)),
     ),
 }
-
-
-def repo_root() -> Path:
-    return Path(__file__).resolve().parents[1]
 
 
 def select_scenarios(
@@ -266,14 +261,19 @@ def _run_job(job: Job) -> RunRow:
         human_progress=job.human_progress,
         live_rule=job.live_rule,
     )
+    return run_row(job, result)
+
+
+def run_row(job: Job, result: RunResult) -> RunRow:
+    """What a worker sends back for one run: its summary and sampled time series."""
     return RunRow(
-        scen.name,
+        job.scenario.name,
         job.variant,
         job.alpha,
         job.run,
         job.seed,
         result.summary(),
-        _series(result, scen, job.max_moves, job.stride),
+        _series(result, job.scenario, job.max_moves, job.stride),
     )
 
 
@@ -420,7 +420,7 @@ def main_experiment_cli(
     Optional attributes: ``alphas``, ``seed``, ``window``, ``comply``,
     ``progress``, ``human_progress``, ``scenarios``, ``live_rule``.
     ``files`` are the scenarios' compiled templates (the command line
-    compiles them).  Returns the exit code.
+    compiles them, :func:`compiled_paths`).  Returns the exit code.
     """
     kwargs: dict[str, Any] = {}
     for key in (
@@ -466,15 +466,20 @@ def main_experiment(
     figures: bool = True,
     table: Mapping[str, Sequence[Scenario]] | None = None,
     log: IO[str] | None = None,
+    runner: Callable[[Job], RunRow] | None = None,
 ) -> ExperimentResult:
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
-    ``files`` maps a scenario name to its compiled (robot, human) JSON files
-    (``hrli experiment`` compiles them into ``out_dir/compiled``,
-    :func:`compiled_paths`).  ``workers`` ≤ 2 processes (1 runs in-process).
-    ``progress``/``human_progress`` set the optional bias of robot and
-    human towards their own live-group edges (0, the default, is the
-    paper's uniform choice; see docs/runtime.md).
+    ``files`` maps a scenario name to its compiled (robot, human) templates
+    (``hrli experiment`` compiles them through hrli's driver into
+    ``out_dir/compiled``, :func:`compiled_paths`).  ``workers`` ≤ 2
+    processes (1 runs in-process).  ``progress``/``human_progress`` set the
+    optional bias of robot and human towards their own live-group edges (0,
+    the default, is the paper's uniform choice; see docs/runtime.md).
+    ``runner`` plays one run (a picklable function of a :class:`Job`;
+    default: the turn-based simulation, hrli.runtime.simulate); the
+    Overcooked-AI bridge passes one that plays the run in Overcooked-AI's
+    simulator.
     """
     if out_dir is None:
         raise HrliError("main_experiment needs an output directory")
@@ -524,19 +529,19 @@ def main_experiment(
                         )
                     )
     print(f"{name}: {len(jobs)} runs on {min(workers, MAX_WORKERS)} worker(s)", file=log)
-    rows = _execute(jobs, workers)
+    rows = _execute(jobs, workers, runner or _run_job)
     written = write_outputs(name, chosen, rows, out, figures=figures)
     for key, path in sorted(written.items()):
         print(f"wrote {key}: {path}", file=log)
     return ExperimentResult(out, rows, written)
 
 
-def _execute(jobs: list[Job], workers: int) -> list[RunRow]:
+def _execute(jobs: list[Job], workers: int, runner: Callable[[Job], RunRow]) -> list[RunRow]:
     workers = max(1, min(workers, MAX_WORKERS))
     if workers == 1 or len(jobs) < 2:
-        return [_run_job(j) for j in jobs]
+        return [runner(j) for j in jobs]
     # Jobs are ordered by scenario, so with contiguous chunks each worker loads
     # a scenario's two files once (hrli.runtime.simulate caches them by path).
     chunk = max(1, len(jobs) // (workers * 8))
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run_job, jobs, chunksize=chunk))
+        return list(pool.map(runner, jobs, chunksize=chunk))

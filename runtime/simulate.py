@@ -2,10 +2,12 @@
 
 The robot is a :class:`~hrli.runtime.controller.Controller` on its own file
 (``objective: robot``): it picks its moves from Π_r and watches the human
-against Π_h.  The simulated human (:class:`~hrli.runtime.human.SimulatedHuman`)
-picks its moves on its own file (``objective: human``, same state graph).
-The loop, the bookkeeping of both files and the events are
-:class:`~hrli.runtime.interaction.Interaction`'s, shared with ``hrli play``.
+against Π_h; the simulated human tracks
+its own file (``objective: human``, same state graph) and picks its moves
+with :class:`~hrli.runtime.human.SimulatedHuman`.  The two files talk only
+through action names, as a robot and a person would: each side advances its
+own tracker on the action the other took, and the domain states they reach
+are checked to agree at every step.
 
 What counts as a "goal" or a "soup" is domain knowledge, so it comes in as
 data (:class:`GoalSpec`, :class:`SoupSpec`), never hard-wired here.
@@ -19,24 +21,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import IO, Any, Protocol
 
+from hrli.errors import HrliError
 from hrli.runtime.controller import Controller
 from hrli.runtime.events import EventWriter, StepEvent
 from hrli.runtime.human import SimulatedHuman
-from hrli.runtime.interaction import ACCEPTING, GoalSpec, Interaction, Recipe, SoupSpec
+from hrli.runtime.readings import ACCEPTING, GoalSpec, SoupSpec
 from hrli.runtime.templates import Templates, action_words, load_templates
-
-__all__ = [
-    "GoalSpec",
-    "Recipe",
-    "RunResult",
-    "Soup",
-    "SoupSpec",
-    "SoupsDelivered",
-    "StopRule",
-    "format_trace",
-    "main_simulate",
-    "simulate",
-]
+from hrli.runtime.tracker import ActionNotAvailable, Tracker
 
 
 # ------------------------------------------------------------------ results
@@ -166,6 +157,40 @@ def _load(src: str | os.PathLike[str] | Templates | Mapping[str, Any]) -> Templa
     return _CACHE[stamp]
 
 
+def _check_compatible(rt: Templates, ht: Templates) -> None:
+    if rt.objective != "robot":
+        raise HrliError(f"{rt.path}: the robot's file must have objective 'robot'")
+    if ht.objective != "human":
+        raise HrliError(f"{ht.path}: the human's file must have objective 'human'")
+    if (rt.state_atoms is None) != (ht.state_atoms is None) or (
+        rt.state_atoms is not None
+        and ht.state_atoms is not None
+        and len(rt.state_atoms) != len(ht.state_atoms)
+    ):
+        raise HrliError("the robot's and the human's files are not built on the same state graph")
+    if int(rt.vertex_state[rt.initial]) != int(ht.vertex_state[ht.initial]):
+        raise HrliError("the robot's and the human's files start in different domain states")
+    if int(rt.owner[rt.initial]) != int(ht.owner[ht.initial]):
+        raise HrliError("the robot's and the human's files disagree on who moves first")
+
+
+def _edge_for(t: Templates, v: int, other: Templates, edge: int) -> int:
+    """The edge of ``t`` at ``v`` that is the move ``edge`` of ``other``."""
+    action = other.action[edge]
+    if action is not None:
+        e = t.find_edge(v, action)
+    else:  # bare games: the same graph, so edges are named by their target id
+        tid = int(other.vertex_id[other.target[edge]])
+        hits = [int(x) for x in t.out_edges(v) if int(t.vertex_id[t.target[x]]) == tid]
+        e = hits[0] if hits else None
+    if e is None:
+        raise ActionNotAvailable(
+            f"{other.edge_name(edge)!r} is a move in {other.path or 'one file'} but not at "
+            f"vertex {int(t.vertex_id[v])} of {t.path or 'the other'}"
+        )
+    return e
+
+
 def simulate(
     robot_file: str | os.PathLike[str] | Templates | Mapping[str, Any],
     human_file: str | os.PathLike[str] | Templates | Mapping[str, Any] | None,
@@ -202,6 +227,8 @@ def simulate(
         raise ValueError("max_moves must be non-negative")
     rt = _load(robot_file)
     ht = _load(human_file) if human_file is not None else None
+    if ht is not None:
+        _check_compatible(rt, ht)
     options = {
         "max_moves": max_moves,
         "comply": comply,
@@ -212,35 +239,68 @@ def simulate(
         "human_progress": human_progress,
         "live_rule": live_rule,
     }
+    result = RunResult(rt.path, ht.path if ht else None, alpha, seed, options)
     ctrl = Controller(rt, alpha=alpha, seed=seed, window=window, live_rule=live_rule,
                       feedback=feedback, adaptive=adaptive, progress=progress)
-    run = Interaction(ctrl, ht, soup=soup, robot_goal=robot_goal, human_goal=human_goal,
-                      log_atoms=log_atoms)
+    h_tr = Tracker(ht) if ht is not None else None
     human = SimulatedHuman(ht if ht is not None else rt, seed, comply,
                            own_template=ht is not None, progress=human_progress)
-    result = RunResult(rt.path, ht.path if ht else None, alpha, seed, options)
+    robot_goal_at = robot_goal.reader(rt)
+    if ht is not None:
+        human_goal_at = human_goal.reader(ht)
+    elif human_goal.kind == "label":
+        human_goal_at = human_goal.reader(rt)
+    else:
+        def human_goal_at(v: int) -> bool:
+            return False
     writer = None
     if log is not None:
         writer = EventWriter(
             log,
             {
-                "robot_file": rt.path,
-                "human_file": ht.path if ht else None,
+                "mode": "simulate",
                 "alpha": alpha,
                 "seed": seed,
+                "soup": soup.to_json() if soup is not None else None,
+                "robot_goal": robot_goal.to_json(),
+                "human_goal": human_goal.to_json(),
                 **options,
             },
+            templates={"robot": rt, "human": ht},
         )
     try:
         result.status = "max_moves"
         for step in range(max_moves):
             if ctrl.turn == "robot":
-                ev = run.robot()
+                ctrl.robot()
+                move = ctrl.history[-1]
+                if h_tr is not None and ht is not None:
+                    h_tr.step_edge(_edge_for(ht, h_tr.vertex, rt, move.edge))
             else:
-                hc = human.choose(run.human_vertex, ctrl.feedback().record)
-                ev = run.human_edge(hc.edge, complied=hc.complied, tier=hc.tier)
+                fb = ctrl.feedback().record
+                if h_tr is not None and ht is not None:
+                    hc = human.choose(h_tr.vertex, fb)
+                    edge = _edge_for(rt, ctrl.vertex, ht, hc.edge)
+                    h_tr.step_edge(hc.edge)
+                else:
+                    edge = human.choose(ctrl.vertex, fb).edge
+                move = ctrl.step_edge(edge)
+            if h_tr is not None and h_tr.state != move.next_state:
+                raise HrliError(
+                    f"step {step}: the robot's file reaches state {move.next_state}, the "
+                    f"human's {h_tr.state} (the files are not built on the same state graph)"
+                )
+            ev = StepEvent.from_move(
+                rt,
+                move,
+                robot_goal=bool(robot_goal_at(move.target)),
+                human_goal=bool(human_goal_at(h_tr.vertex if h_tr is not None else move.target)),
+                soup=soup,
+                atoms=log_atoms,
+            )
             if ev.soup is not None:
-                result.soups.append(Soup(step, ev.soup, bool(ev.soup_robot), bool(ev.soup_human)))
+                result.soups.append(Soup(step, ev.soup, bool(ev.soup_robot),
+                                         bool(ev.soup_human)))
             result.events.append(ev)
             if writer is not None:
                 writer.write(ev)
@@ -338,10 +398,10 @@ def main_simulate(
 ) -> int:
     """``hrli simulate``: run one interaction and print its trace; returns the exit code (0).
 
-    ``robot``/``human`` are the compiled templates (files or loaded): the
-    command line compiles PDDL through hrli's driver and hands them over.
-    Without ``human`` the human acts uniformly at random (a note says so,
-    unless ``note`` says why already).
+    ``robot``/``human`` are compiled templates (files or loaded): the
+    runtime reads only templates, so the command line compiles PDDL through
+    hrli's driver and hands them over.  Without ``human`` the human acts
+    uniformly at random (a note says so, unless ``note`` says why already).
     """
     out = stream if stream is not None else sys.stdout
     if human is None and not note:

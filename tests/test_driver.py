@@ -143,7 +143,9 @@ def test_every_stage_and_writer_is_timed(tmp_path: Path) -> None:
         hrli.compile(*files, objective="human").controller()
 
 
-def test_dump_honours_every_compile_option(capsys: pytest.CaptureFixture[str]) -> None:
+def test_dump_honours_every_compile_option(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     files = [str(f) for f in MODELS["gridworld"]]
     assert main(["dump", *files, "--until", "automaton", "--objective", "human"]) == 0
     out = capsys.readouterr().out
@@ -151,8 +153,13 @@ def test_dump_honours_every_compile_option(capsys: pytest.CaptureFixture[str]) -
     assert "Spot input G(F(p2)) (the human's formula)" in out
     assert main(["dump", *files, "--until", "ground", "--max-states", "10"]) == 2
     assert "10" in capsys.readouterr().err
-    assert main(["dump", *files, "--until", "automaton", "--ltl-timeout", "0"]) == 2
-    assert "ltl_timeout" in capsys.readouterr().err
+    # a requirement left out: inferred with a warning, an error under --strict
+    sloppy = tmp_path / "domain.pddl"
+    sloppy.write_text(Path(files[0]).read_text().replace(" :disjunctive-preconditions", "", 1))
+    assert main(["dump", str(sloppy), *files[1:], "--until", "parse"]) == 0
+    assert "warning" in capsys.readouterr().err
+    assert main(["dump", str(sloppy), *files[1:], "--until", "parse", "--strict"]) == 2
+    assert ":disjunctive-preconditions" in capsys.readouterr().err
 
 
 def test_simulate_grounds_overcooked_once(

@@ -7,6 +7,8 @@ at the top, inside a function (lazy) or under ``TYPE_CHECKING``, and so does
 * ``hrli.errors`` and ``hrli.fileio`` are neutral: they import nothing of
   hrli but each other (fileio → errors);
 * ``hrli.grammars`` imports nothing of hrli (it is data for the compiler);
+  ``hrli.domains`` (the bundled domains, and the writer of Overcooked-AI layouts as
+  PDDL) only the neutral modules;
 * ``hrli.solver`` stands alone: the neutral modules and itself;
 * ``hrli.compiler`` reads the grammars and builds the solver's game types:
   the neutral modules, the grammars, itself and ``hrli.solver.game``;
@@ -15,7 +17,8 @@ at the top, inside a function (lazy) or under ``TYPE_CHECKING``, and so does
 * ``hrli.envs`` (the bridges) drive the runtime: the neutral modules, the
   runtime and themselves;
 * the driver (``hrli.driver``, ``hrli.dump``) composes the stages and may
-  import all of them but the CLI; the CLI and the package's ``__init__`` sit on top.
+  import all of them but the CLI; the CLI (``hrli.cli``, ``hrli.overcooked_cli``) and
+  the package's ``__init__`` sit on top.
 """
 
 from __future__ import annotations
@@ -35,9 +38,10 @@ PACKAGES = {
     "solver": "hrli.solver",
     "runtime": "hrli.runtime",
     "envs": "hrli.envs",
+    "domains": "hrli.domains",
 }
 NEUTRAL = ("hrli.errors", "hrli.fileio")
-TOP = ("hrli", "hrli.cli", "hrli.__main__")
+TOP = ("hrli", "hrli.cli", "hrli.overcooked_cli", "hrli.__main__")
 DRIVER = ("hrli.driver", "hrli.dump")
 
 
@@ -57,6 +61,8 @@ def allowed(importer: str, imported: str) -> bool:
         return imported == "hrli.errors"
     if within(importer, "hrli.grammars"):
         return False
+    if within(importer, "hrli.domains"):
+        return within(imported, *NEUTRAL, "hrli.domains")
     if within(importer, "hrli.solver"):
         return within(imported, *NEUTRAL, "hrli.solver")
     if within(importer, "hrli.compiler"):
@@ -152,6 +158,8 @@ def test_every_import_follows_the_rule() -> None:
         ("hrli.cli", "hrli.driver", True),
         ("hrli.fileio", "hrli.errors", True),
         ("hrli.errors", "hrli.fileio", False),
+        ("hrli.domains.overcooked_ai", "hrli.compiler.pddl", False),
+        ("hrli.domains", "hrli.fileio", True),
     ],
 )
 def test_the_rule_itself(importer: str, imported: str, ok: bool) -> None:

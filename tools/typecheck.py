@@ -21,6 +21,8 @@ MAPPING = {
     "compiler": "compiler",
     "solver": "solver",
     "runtime": "runtime",
+    "domains": "domains",
+    "envs": "envs",
 }
 
 

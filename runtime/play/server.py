@@ -1,9 +1,9 @@
 """``hrli play``: build a session on compiled templates and serve it with uvicorn.
 
 The runtime reads only templates: ``hrli play DOMAIN PROBLEM TASK`` is
-compiled by the command line (through hrli's driver) and handed over as
-loaded :class:`Templates` with their JSON texts; ``--templates`` files are
-read here.
+compiled by the command line (through hrli's driver, both objectives from
+one grounding) and handed over as loaded :class:`Templates` with their JSON
+texts; ``--templates`` files are read here.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import socket
 import sys
 import threading
 import webbrowser
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from hrli.errors import HrliError
@@ -48,7 +48,8 @@ def build_session(
 
     ``documents`` are the JSON texts of loaded templates (kept beside the
     logs, so that a log replays on exactly its game); ``source`` what they
-    were compiled from (the log header's ``source``).
+    were compiled from (the log header's ``source``).  Delivered soups are
+    read from ``(delivered oK)`` atoms and judged by each task's goals.
     """
     docs: dict[str, str] = dict(documents or {})
     if robot is None:
@@ -76,8 +77,8 @@ def build_session(
 
 
 def check_play_address(host: str, port: int) -> None:
-    """A port in 1..65535 that can be bound (checked before compiling: a busy port should
-    not cost a compilation)."""
+    """A port in 1..65535 that can be bound (the CLI checks before compiling: a busy port
+    should not cost a compilation)."""
     if not 0 < port < 65536:
         raise HrliError(f"--port must be in 1..65535, not {port}")
     check_port(host, port)
@@ -114,6 +115,7 @@ def main_play(
     templates_json: str | None = None,
     human_json: str | None = None,
     window: int | None = 100,
+    allow_hosts: Sequence[str] = (),
 ) -> int:
     """``hrli play``: serve the game on ``host:port`` until Ctrl-C.
 
@@ -125,7 +127,7 @@ def main_play(
     try:
         import uvicorn
 
-        from hrli.runtime.play.app import create_app, default_hosts
+        from hrli.runtime.play.app import create_app, default_hosts, server_url
     except ImportError as exc:
         raise HrliError(
             f"hrli play needs starlette and uvicorn ({exc.name} is missing): "
@@ -138,10 +140,10 @@ def main_play(
         seed=seed, alpha=alpha, robot_delay=robot_delay, window=window,
     )
     title = title or os.path.basename(templates_json or "game")
-    app = create_app(session, title=title, allowed_hosts=default_hosts(host, port))
+    app = create_app(session, title=title, allowed_hosts=default_hosts(host, port, allow_hosts))
     config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
     server = uvicorn.Server(config)
-    url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{port}/"
+    url = server_url(host, port)
     print(f"hrli play: serving {title} on {url} (Ctrl-C to stop)", file=sys.stderr)
     if log_dir is not None:
         print(f"hrli play: logging to {os.path.abspath(log_dir)}", file=sys.stderr)

@@ -1,16 +1,16 @@
 """One person's play session: the human side clicked in a browser, the robot of Section IV-C.
 
-The session is the browser-free core of ``hrli play``.  It drives exactly
-the loop that ``hrli simulate`` uses, on the same JSON: an
-:class:`~hrli.runtime.interaction.Interaction` around a
-:class:`~hrli.runtime.controller.Controller`, which picks the robot's moves
-(uniformly among Π_r-allowed actions, Section IV-C) and watches the person
-against Π_h to decide what the robot says.  The only difference from the
-simulator is that the human's move comes from a click.
+The session is the browser-free core of ``hrli play``.  It drives exactly the
+runtime that ``hrli simulate`` uses, on the same JSON: a
+:class:`~hrli.runtime.controller.Controller` holds the game of the robot's
+file, the adaptive robot (uniformly among Π_r-allowed actions) and the
+feedback monitor that watches the person against Π_h and decides what the
+robot says.  The only difference from the simulator is that the human's move
+comes from a click.
 
-Turn protocol.  At a human vertex the controller computes the feedback once,
-when the turn begins, and freezes it: what the page shows is what the log
-records.  A human move is recorded, then the game waits at the
+Turn protocol.  At a human vertex the session computes the feedback once
+(:meth:`FeedbackMonitor.advise`) and freezes it: what the page shows is what
+the log records.  A human move is recorded, then the game waits at the
 robot's vertex until :meth:`PlaySession.robot_move` is called (the page calls
 it after ``--robot-delay`` seconds), so a person always sees the state their
 own move produced before the robot answers.  There is no undo: taking a move
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 import threading
@@ -39,14 +40,19 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import IO, Any
 
-from hrli.errors import HrliError
-from hrli.fileio import write_text_atomic
-from hrli.runtime.controller import Controller, NotYourTurn
-from hrli.runtime.events import EVENTS_FORMAT, EVENTS_VERSION, StepEvent, dumps_line
-from hrli.runtime.feedback import Feedback, FeedbackMonitor
-from hrli.runtime.interaction import Interaction, SoupSpec, check_same_game
-from hrli.runtime.templates import HUMAN, Templates, action_words
-from hrli.runtime.tracker import ActionNotAvailable
+from hrli.errors import HrliError, InternalError
+from hrli.runtime.controller import Controller, Move
+from hrli.runtime.events import (
+    EVENTS_FORMAT,
+    EVENTS_VERSION,
+    StepEvent,
+    dumps_line,
+    keep_templates,
+)
+from hrli.runtime.feedback import NO_FEEDBACK, Feedback
+from hrli.runtime.readings import DELIVERIES, GoalSpec, SoupSpec
+from hrli.runtime.templates import Templates, action_words
+from hrli.runtime.tracker import Tracker
 
 #: Keys a play log adds to each step line beyond :class:`StepEvent`'s fields.
 EXTRA_STEP_KEYS = ("time", "shown")
@@ -140,27 +146,32 @@ class SessionLog:
 
 
 def file_digest(text: str) -> str:
+    """SHA-256 of a templates document's UTF-8 bytes (what the log header records)."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def store_templates(log_dir: str, text: str, role: str) -> str:
     """Keep a copy of a templates document next to the logs (replays need no recompiling).
 
-    The name carries the document's hash, so one copy serves every session
-    on the same game; written via a temporary file and a rename.
+    The name carries the document's hash (hrli.runtime.events.keep_templates),
+    so one copy serves every session on the same game.
     """
-    name = f"templates-{role}-{file_digest(text)[:16]}.json"
-    path = os.path.join(log_dir, name)
-    if not os.path.exists(path):
-        try:
-            write_text_atomic(path, text)
-        except OSError as exc:
-            raise HrliError(f"cannot write {path}: {exc.strerror}") from None
+    name, _ = keep_templates(log_dir, role, text.encode("utf-8"))
     return name
 
 
-#: deliveries read from ``(delivered oK)`` atoms, judged by each task's goals (no recipe text)
-DELIVERIES = SoupSpec()
+def check_same_game(rt: Templates, ht: Templates) -> None:
+    """The robot's and the human's files must be built on one state graph (as in simulate)."""
+    if rt.objective != "robot":
+        raise HrliError("the robot's templates file must have objective 'robot'")
+    if ht.objective != "human":
+        raise HrliError("the human's templates file must have objective 'human'")
+    if rt.state_atoms is None or ht.state_atoms is None or len(rt.state_atoms) != len(
+        ht.state_atoms
+    ):
+        raise HrliError("the robot's and the human's files are not built on the same state graph")
+    if int(rt.vertex_state[rt.initial]) != int(ht.vertex_state[ht.initial]):
+        raise HrliError("the robot's and the human's files start in different domain states")
 
 
 class PlaySession:
@@ -170,9 +181,7 @@ class PlaySession:
     optionally the human's own file (``objective: human``, same state graph),
     used only to show progress on the human's task.  ``documents`` are the
     JSON texts of the files (stored next to the logs so that a log can be
-    replayed on exactly the game it was played on).  ``soup`` says how a
-    delivered soup shows in a state (by default ``(delivered oK)``); without
-    recipes a soup meets a task when its delivery reaches a goal of the task.
+    replayed on exactly the game it was played on).
     """
 
     def __init__(
@@ -197,7 +206,7 @@ class PlaySession:
             check_same_game(robot, human)
         if not 0.0 <= alpha <= 1.0:
             raise HrliError(f"alpha must lie in [0, 1], not {alpha}")
-        if robot_delay < 0:
+        if not (math.isfinite(robot_delay) and robot_delay >= 0):
             raise HrliError(f"the robot's delay must be non-negative, not {robot_delay}")
         self.t = robot
         self.ht = human
@@ -211,6 +220,8 @@ class PlaySession:
         self.soup = soup
         self.clock = clock
         self.lock = threading.RLock()
+        self._robot_goal = GoalSpec().reader(robot)
+        self._human_goal = GoalSpec().reader(human) if human is not None else None
         self.stored: dict[str, str] = {}
         self.digests: dict[str, str] = {}
         if log_dir is not None:
@@ -235,10 +246,11 @@ class PlaySession:
         self.seed = self.base_seed + self.game - 1
         self.controller = Controller(self.t, alpha=self.alpha, seed=self.seed,
                                      window=self.window)
-        self.interaction = Interaction(self.controller, self.ht, soup=self.soup,
-                                       log_atoms=True)
+        self.htracker = Tracker(self.ht) if self.ht is not None else None
+        self.step = 0
         self.progress = Progress()
         self.last: dict[str, StepEvent | None] = {"human": None, "robot": None}
+        self.events: list[StepEvent] = []
         self._shown: str | None = None
         self.started = self.clock()
         self._enter_turn()
@@ -254,6 +266,7 @@ class PlaySession:
             self.log_paths.append(path)
 
     def _header(self) -> dict[str, Any]:
+        c = self.controller
         return {
             "mode": "play",
             "participant": self.participant,
@@ -261,15 +274,18 @@ class PlaySession:
             "seed": self.seed,
             "alpha": self.alpha,
             "window": self.window,
+            "live_rule": c.live_rule,
+            "progress": c.progress,
             "robot_delay": self.robot_delay,
             "robot_file": self.stored.get("robot", self.t.path),
-            "robot_sha256": self.digests.get("robot"),
+            "robot_sha256": self.digests.get("robot", self.t.digest),
             "human_file": self.stored.get("human", self.ht.path if self.ht else None),
-            "human_sha256": self.digests.get("human"),
+            "human_sha256": self.digests.get("human", self.ht.digest if self.ht else None),
+            "soup": self.soup.to_json() if self.soup is not None else None,
             "source": self.source,
             "started": self.started,
-            "adaptive": True,
-            "feedback": True,
+            "adaptive": c.adaptive,
+            "feedback": c.feedback_enabled,
         }
 
     def restart(self) -> None:
@@ -287,36 +303,19 @@ class PlaySession:
                 self.log = None
 
     def _enter_turn(self) -> None:
-        """Note when a human turn begins (the controller has frozen its feedback)."""
+        """Note when a human turn begins (the controller froze its feedback then)."""
         self._shown = self.clock() if self.controller.turn == "human" else None
 
     # ------------------------------------------------------------ queries
-    @property
-    def step(self) -> int:
-        """Moves made in this game."""
-        return len(self.controller.history)
-
-    @property
-    def events(self) -> list[StepEvent]:
-        return self.interaction.events
-
-    @property
-    def vertex(self) -> int:
-        """The current vertex (a position in the robot's file)."""
-        return self.controller.vertex
-
-    @property
-    def monitor(self) -> FeedbackMonitor:
-        return self.controller.monitor
-
     @property
     def turn(self) -> str:
         return self.controller.turn
 
     @property
     def feedback(self) -> Feedback:
-        """The feedback of this human turn, as the monitor recorded it."""
-        return self.controller.feedback().record
+        """What the robot says at this human turn (the monitor's record; empty at robot turns)."""
+        fb = self.controller.feedback()
+        return fb.record if self.controller.turn == "human" else NO_FEEDBACK
 
     @property
     def atoms(self) -> tuple[str, ...]:
@@ -324,8 +323,8 @@ class PlaySession:
 
     def human_actions(self) -> list[ActionView]:
         """The person's actions now (empty at the robot's turn), in edge-id order."""
-        v = self.controller.vertex
-        if int(self.t.owner[v]) != HUMAN:
+        c = self.controller
+        if c.turn != "human":
             return []
         fb = self.feedback
         req, pro = set(fb.requested_edges), set(fb.prohibited_edges)
@@ -337,18 +336,20 @@ class PlaySession:
                 int(e) in req,
                 int(e) in pro,
             )
-            for e in self.t.out_edges(v)
+            for e in self.t.out_edges(c.vertex)
         ]
 
     def robot_goal_now(self) -> bool:
-        return self.interaction.robot_goal_now()
+        return bool(self._robot_goal(self.controller.vertex))
 
     def human_goal_now(self) -> bool | None:
-        return self.interaction.human_goal_now() if self.ht is not None else None
+        if self._human_goal is None or self.htracker is None:
+            return None
+        return bool(self._human_goal(self.htracker.vertex))
 
     # ------------------------------------------------------------ moves
     def set_alpha(self, alpha: float) -> None:
-        """Change α.  Like every input of the monitor it counts from the next human turn on."""
+        """Change α; it counts from the next human turn on (the shown feedback stays)."""
         if not 0.0 <= alpha <= 1.0:
             raise PlayError(f"alpha must lie in [0, 1], not {alpha}")
         with self.lock:
@@ -365,26 +366,57 @@ class PlaySession:
         """The person takes ``action`` (PDDL name, with or without parentheses)."""
         with self.lock:
             self._check_step(step)
-            try:
-                return self._record(self.interaction.human(action))
-            except NotYourTurn:
-                raise PlayError("it is the robot's turn", 409) from None
-            except ActionNotAvailable:
-                raise PlayError(
-                    f"{action_words(action)!r} is not one of your actions now"
-                ) from None
+            c = self.controller
+            if c.turn != "human":
+                raise PlayError("it is the robot's turn", 409)
+            edge = c.find(action)
+            if edge is None:
+                raise PlayError(f"{action_words(action)!r} is not one of your actions now")
+            self._check_human_file(edge)
+            return self._record(c.step_edge(edge))
 
     def robot_move(self, step: int | None = None) -> StepEvent:
-        """The robot's move: a uniformly random Π_r-allowed action (Section IV-C)."""
+        """The robot's move: a uniformly random Π_r-allowed edge (hrli.runtime.robot)."""
         with self.lock:
             self._check_step(step)
-            try:
-                return self._record(self.interaction.robot())
-            except NotYourTurn:
-                raise PlayError("it is your turn, not the robot's", 409) from None
+            c = self.controller
+            if c.turn != "robot":
+                raise PlayError("it is your turn, not the robot's", 409)
+            for e in self.t.out_edges(c.vertex):  # whichever the robot picks must map
+                self._check_human_file(int(e))
+            c.robot()
+            return self._record(c.history[-1])
 
-    def _record(self, ev: StepEvent) -> StepEvent:
-        """Count the move in the progress panel and log it."""
+    def _check_human_file(self, edge: int) -> None:
+        """Look a move up in the human's file before it is made, so a mismatch changes nothing."""
+        if self.htracker is None or self.ht is None:
+            return
+        action = self.t.action[edge]
+        if action is None or self.ht.find_edge(self.htracker.vertex, action) is None:
+            raise HrliError(
+                f"{self.t.edge_name(edge)!r} is a move of the robot's file but not of the "
+                "human's (the files are not built on the same state graph)"
+            )
+
+    def _record(self, move: Move) -> StepEvent:
+        if self.htracker is not None and self.ht is not None:
+            he = self.ht.find_edge(self.htracker.vertex, move.action)
+            if he is None:
+                raise InternalError(f"{move.action!r} was checked against the human's file")
+            self.htracker.step_edge(he)
+        human_goal = bool(
+            self._human_goal is not None
+            and self.htracker is not None
+            and self._human_goal(self.htracker.vertex)
+        )
+        ev = StepEvent.from_move(
+            self.t,
+            move,
+            robot_goal=bool(self._robot_goal(move.target)),
+            human_goal=human_goal,
+            soup=self.soup,
+            atoms=True,
+        )
         p = self.progress
         p.moves += 1
         p.robot_goals += ev.robot_goal
@@ -396,7 +428,7 @@ class PlaySession:
         if ev.mover == "human":
             p.human_moves += 1
             p.violating_moves += bool(ev.violations)
-            p.frequencies.append(self.monitor.frequency)
+            p.frequencies.append(self.controller.frequency)
             if ev.feedback:
                 p.feedback_turns += 1
                 p.complied += bool(ev.complied)
@@ -404,7 +436,9 @@ class PlaySession:
         when = self.clock()
         if self.log is not None:
             self.log.step(ev, when=when, shown=self._shown if ev.mover == "human" else None)
+        self.events.append(ev)
         self.last[ev.mover] = ev
+        self.step += 1
         self._enter_turn()
         return ev
 
@@ -438,8 +472,8 @@ class PlaySession:
                 if last_h is not None and last_h.action is not None
                 else None,
                 "alpha": self.alpha,
-                "frequency": self.monitor.frequency,
-                "feedback_on": self.monitor.on,
+                "frequency": self.controller.frequency,
+                "feedback_on": self.controller.feedback_on,
                 "robot_goal": self.robot_goal_now(),
                 "human_goal": self.human_goal_now(),
                 "progress": {
@@ -450,7 +484,7 @@ class PlaySession:
                     "complied": self.progress.complied,
                     "robot_goals": self.progress.robot_goals,
                     "human_goals": self.progress.human_goals
-                    if self.ht is not None
+                    if self._human_goal is not None
                     else None,
                     "soups": {str(k): n for k, n in sorted(self.progress.soups.items())},
                 },

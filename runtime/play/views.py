@@ -417,7 +417,7 @@ class GenericView:
             w = words(atom)
             groups.setdefault(w[0], []).append(" ".join(w[1:]) or "true")
         if not groups:
-            t, v = session.t, session.vertex
+            t, v = session.t, session.controller.vertex
             if t.state_atoms is None:  # a bare parity game: only vertices have names
                 name = t.vertex_name[v]
                 label = f" ({escape(name)})" if name else ""
@@ -480,12 +480,16 @@ def progress_panel(session: PlaySession) -> str:
         soups = ", ".join(
             f"{n}× {k} onion{'s' if k != 1 else ''}" for k, n in sorted(p.soups.items())
         )
-        soups += f" — meeting the robot's task {p.soups_robot}×"
-        if session.ht is not None:
-            soups += f", yours {p.soups_human}×"
+        spec = session.soup
+        if spec is not None:
+            robot = f"robot's recipe {spec.robot}" if spec.robot else "robot's task"
+            yours = f"yours {spec.human}" if spec.human else "your task"
+            soups += f" — {robot} met {p.soups_robot}×"
+            if spec.human is not None or session.ht is not None:
+                soups += f", {yours} met {p.soups_human}×"
         rows.append(f"<tr><th>soups</th><td>{escape(soups)}</td></tr>")
-    freq = session.monitor.frequency
-    state = "on" if session.monitor.on else "off"
+    freq = session.controller.frequency
+    state = "on" if session.controller.feedback_on else "off"
     rows.append(
         f"<tr><th>violations</th><td>{p.violating_moves} of {p.human_moves} moves</td></tr>"
         f'<tr><th>frequency</th><td id="frequency">{freq:.3f} vs α = {session.alpha:g} '
