@@ -629,15 +629,9 @@ def parse_pddl(text: str, file: str = "<pddl>") -> list[Domain | Problem]:
 
 
 def _read(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8-sig", errors="strict") as handle:
-            return handle.read()
-    except UnicodeDecodeError as exc:
-        raise HrliError(
-            f"cannot read PDDL file '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from None
-    except OSError as exc:
-        raise HrliError(f"cannot read PDDL file '{path}': {exc.strerror or exc}") from None
+    from hrli.textfile import read_source
+
+    return read_source(path, "PDDL file", PDDLSyntaxError)
 
 
 def load_pddl(
@@ -677,25 +671,47 @@ def load_pddl_texts(
     :class:`PDDLSemanticError` on the first error.  Sloppiness of the kind
     found in IPC files (docs/pddl.md) is reported as :class:`PDDLWarning`:
     to ``on_warning`` if given (a CLI prints ``str(warning)``), else through
-    :mod:`warnings`; ``strict=True`` makes it an error.
+    :mod:`warnings`; ``strict=True`` makes it an error.  Input nested too
+    deeply to parse is a syntax error at its deepest point.
     """
     sources = dict(texts)
+    try:
+        return _load(sources, strict, on_warning)
+    except RecursionError:
+        from hrli.textfile import nesting_error
+
+        # The deepest text is the one that was too deep to recurse through.
+        path = max(sources, key=lambda p: _depth(sources[p]))
+        raise nesting_error(sources[path], path, "PDDL", ";", PDDLSyntaxError) from None
+
+
+def _depth(text: str) -> int:
+    from hrli.textfile import deepest_nesting
+
+    return deepest_nesting(text, ";")[1]
+
+
+def _load(
+    texts: dict[str, str],
+    strict: bool,
+    on_warning: Callable[[PDDLWarning], None] | None,
+) -> tuple[Domain, Problem]:
     domains: list[tuple[Domain, str]] = []
     problems: list[tuple[Problem, str]] = []
-    for path, text in sources.items():
+    for path, text in texts.items():
         for item in parse_pddl(text, path):
             if isinstance(item, Domain):
                 domains.append((item, path))
             else:
                 problems.append((item, path))
-    where = " and ".join(f"'{p}'" for p in sources)
+    where = " and ".join(f"'{p}'" for p in texts)
     if len(domains) != 1 or len(problems) != 1:
         raise HrliError(
             f"{where} must hold exactly one domain and one problem "
             f"(found {len(domains)} domain(s) and {len(problems)} problem(s))"
         )
     domain, problem = domains[0][0], problems[0][0]
-    for warning in check(domain, problem, sources=sources, strict=strict):
+    for warning in check(domain, problem, sources=texts, strict=strict):
         if on_warning is not None:
             on_warning(warning)
         else:

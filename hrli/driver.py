@@ -19,16 +19,17 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
+from hrli import progress as progress_display
 from hrli.errors import HrliError
-from hrli.fileio import read_regular
 
 if TYPE_CHECKING:
     from hrli.compiler.automaton import ParityAutomaton, PendingTranslation, Translator
@@ -38,6 +39,7 @@ if TYPE_CHECKING:
     from hrli.runtime.controller import Controller
     from hrli.runtime.templates import Templates
     from hrli.solver.game import ParityGame, TemplatePair
+    from hrli.symbolic_result import SymbolicCompileResult
 
 OBJECTIVES = ("robot", "human")
 STAGES = ("parse", "ground", "automaton", "product", "solve")
@@ -46,14 +48,23 @@ STAGES = ("parse", "ground", "automaton", "product", "solve")
 class Timer:
     """Wall-clock seconds per named stage, in the order the stages ran."""
 
-    def __init__(self) -> None:
+    def __init__(self, show: bool | None = None) -> None:
         self.seconds: dict[str, float] = {}
+        self.show = show
 
     @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
+    def stage(self, name: str, *, display: bool = True) -> Iterator[None]:
+        """Time the block; show its name on stderr while it runs (hrli.progress).
+
+        ``display=False`` for a stage that draws its own progress (grounding).
+        """
         start = time.perf_counter()
         try:
-            yield
+            if display:
+                with progress_display.stage(name, show=self.show):
+                    yield
+            else:
+                yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
 
@@ -68,7 +79,12 @@ class CompileOptions:
     ``ltl_timeout``: seconds for Spot's translation; ``progress``: a progress
     line while exploring (None: when stderr is a terminal); ``strict``: PDDL
     sloppiness (docs/pddl.md) is an error instead of a warning;
-    ``on_warning`` receives the warnings (default: Python's :mod:`warnings`).
+    ``on_warning`` receives the warnings (default: Python's :mod:`warnings`);
+    ``backend``: ``"explicit"`` (a :class:`CompileResult`), ``"symbolic"``
+    (BDDs, a :class:`hrli.symbolic_result.SymbolicCompileResult`;
+    ``variable_order`` is its BDD order heuristic) or ``"auto"`` (symbolic
+    when the explicit engine's memory estimate exceeds the memory available;
+    docs/symbolic.md).
     """
 
     dead_end: str = "wait"
@@ -77,8 +93,13 @@ class CompileOptions:
     progress: bool | None = None
     strict: bool = False
     on_warning: Callable[[Any], None] | None = None
+    backend: str = "explicit"
+    variable_order: str = "object"
 
     def __post_init__(self) -> None:
+        from hrli.symbolic_result import check_backend
+
+        check_backend(self.backend)
         if self.dead_end not in ("wait", "lose", "error"):
             raise HrliError(f"dead_end must be 'wait', 'lose' or 'error', not {self.dead_end!r}")
         if self.max_states < 1:
@@ -103,13 +124,15 @@ class Inputs:
 
 
 def _read(path: str) -> str:
-    data = read_regular(path, what="input file")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise HrliError(
-            f"cannot read input file {path}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from None
+    from hrli.textfile import read_source
+
+    return read_source(path, "input file")
+
+
+# Forms only PDDL has: a task formula never opens a parenthesis with a
+# PDDL keyword.
+_COMMENTS = re.compile(r"[;#][^\n]*")  # PDDL's and the task language's
+_DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
 def _first_token(text: str) -> str:
@@ -120,14 +143,27 @@ def _first_token(text: str) -> str:
     return ""
 
 
+def _is_pddl(text: str) -> bool:
+    """PDDL starts with ``(`` after comments or, if damaged, still holds a PDDL form."""
+    return _first_token(text) == "(" or bool(_DEFINE.search(_COMMENTS.sub("", text)))
+
+
 def read_inputs(paths: Sequence[str | os.PathLike[str]]) -> Inputs:
-    """Read the input files once and tell PDDL from the task by content (PDDL starts with ``(``)."""
+    """Read the input files once and tell PDDL from the task by content.
+
+    A PDDL file starts with ``(`` (after comments), or, if damaged, still
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword`` outside
+    comments; anything else is the task file.  Files are decoded as their
+    readers decode them (:func:`hrli.textfile.read_source`), so a domain with
+    a byte-order mark is still PDDL, and a UTF-16, empty or binary file is
+    refused by name instead of being taken for the task.
+    """
     names = [os.fspath(p) for p in paths]
     pddl: list[tuple[str, str]] = []
     task: tuple[str, str] | None = None
     for name in dict.fromkeys(names):
         text = _read(name)
-        if _first_token(text) == "(":
+        if _is_pddl(text):
             pddl.append((name, text))
         elif task is None:
             task = (name, text)
@@ -141,6 +177,12 @@ def read_inputs(paths: Sequence[str | os.PathLike[str]]) -> Inputs:
         raise HrliError(f"too many PDDL files: {', '.join(n for n, _ in pddl)}")
     source = {"kind": "pddl", "files": names, "task": task[0] if task else None}
     return Inputs(tuple(pddl), task, source)
+
+
+def split_inputs(paths: Sequence[str]) -> tuple[list[str], str | None]:
+    """The PDDL paths and the task path among ``paths`` (by content, see :func:`read_inputs`)."""
+    inputs = read_inputs(paths)
+    return [n for n, _ in inputs.pddl], inputs.task[0] if inputs.task else None
 
 
 def text_inputs(
@@ -197,8 +239,11 @@ class Compilation:
         self.inputs = inputs
         self.options = options or CompileOptions()
         self.objectives = tuple(dict.fromkeys(objectives))
-        self.timers = {o: Timer() for o in OBJECTIVES}
-        self._shared = Timer()  # parse and ground: counted in both objectives' timings
+        show = self.options.progress
+        self.timers = {o: Timer(show) for o in OBJECTIVES}
+        self._shared = Timer(show)  # parse and ground: counted in both objectives' timings
+        self._backend: str | None = None  # "auto" resolved (ground stage)
+        self._symbolic_domain: Any = None
         self._parsed: Parsed | None = None
         self._names: tuple[str, ...] = ()
         self._propositions: list[tuple[str, Any]] | None = None
@@ -239,11 +284,11 @@ class Compilation:
             )
             task = None
             if self.inputs.task is not None:
-                from hrli.compiler.task import parse_task
+                from hrli.compiler.task import load_task_text
                 from hrli.compiler.task_query import expand, propositions
 
                 name, text = self.inputs.task
-                task = parse_task(text, name, domain, problem)
+                task = load_task_text(text, name, domain, problem)
                 # The propositions, with their definitions expanded, once for
                 # the labels (ground) and the automaton's names.
                 self._propositions = [(n, expand(atom, task)) for n, atom in propositions(task)]
@@ -308,7 +353,7 @@ class Compilation:
             return self._graph
         parsed = self.parse()
         opts = self.options
-        with self._shared.stage("ground"):
+        with self._shared.stage("ground", display=False):  # exploration draws its own counter
             if parsed.task is None:
                 from hrli.compiler.ground import explore_classical
 
@@ -372,8 +417,24 @@ class Compilation:
         return self._solutions[objective]
 
     # ---------------------------------------------------------------- result
+    def backend(self) -> str:
+        """The backend that runs: the option's, with ``"auto"`` decided by a symbolic count."""
+        if self._backend is None:
+            backend = self.options.backend
+            if backend == "auto":
+                parsed = self.parse()
+                with self._shared.stage("ground"):
+                    fits, self._symbolic_domain = explicit_fits(
+                        parsed.domain, parsed.problem, self._task(), self.options.dead_end
+                    )
+                backend = "explicit" if fits else "symbolic"
+            self._backend = backend
+        return self._backend
+
     def result(self, objective: str = "robot") -> CompileResult:
         """Every stage up to the templates for ``objective``, as a :class:`CompileResult`."""
+        if self.backend() != "explicit":
+            raise HrliError("this compilation runs the symbolic backend: use symbolic_result()")
         pair = self.solve(objective)
         parsed = self.parse()
         product, game = self.product(objective)
@@ -392,6 +453,28 @@ class Compilation:
             source=dict(self.inputs.source),
             timings=timings,
         )
+
+    def symbolic_result(self, objective: str = "robot") -> SymbolicCompileResult:
+        """The symbolic stages after parsing (docs/symbolic.md), for ``objective``."""
+        parsed = self.parse()
+        task = self._task()
+        automaton = self.automaton(objective)
+        timer = Timer(self.options.progress)
+        timer.seconds.update(self._shared.seconds)
+        timer.seconds.update(self.timers[objective].seconds)
+        result = compile_symbolic(
+            parsed.domain, parsed.problem, task, automaton, objective=objective,
+            dead_end=self.options.dead_end, source=dict(self.inputs.source), timer=timer,
+            order=self.options.variable_order, symbolic_domain=self._symbolic_domain,
+        )
+        self._symbolic_domain = result.symbolic_domain  # one symbolic domain for both
+        return result
+
+    def any_result(self, objective: str = "robot") -> CompileResult | SymbolicCompileResult:
+        """:meth:`result` or :meth:`symbolic_result`, as :meth:`backend` decides."""
+        if self.backend() == "explicit":
+            return self.result(objective)
+        return self.symbolic_result(objective)
 
 
 def _check_objective(objective: str) -> None:
@@ -585,26 +668,49 @@ def _options(options: Mapping[str, Any]) -> CompileOptions:
         raise HrliError(f"{exc.args[0]}; the options are: {known}") from None
 
 
-def compile_inputs(inputs: Inputs, *, objective: str = "robot", **options: Any) -> CompileResult:
+@overload
+def compile_inputs(
+    inputs: Inputs, *, objective: str = ..., backend: Literal["explicit"] = ..., **options: Any
+) -> CompileResult: ...
+@overload
+def compile_inputs(
+    inputs: Inputs, *, objective: str = ..., backend: str, **options: Any
+) -> CompileResult | SymbolicCompileResult: ...
+def compile_inputs(
+    inputs: Inputs, *, objective: str = "robot", backend: str = "explicit", **options: Any
+) -> CompileResult | SymbolicCompileResult:
     """Compile read or given inputs for one objective (see :class:`CompileOptions`)."""
     _check_objective(objective)
-    with Compilation(inputs, _options(options), objectives=(objective,)) as run:
+    opts = _options({**options, "backend": backend})
+    with Compilation(inputs, opts, objectives=(objective,)) as run:
         run._task()  # a missing task file is reported before grounding
-        return run.result(objective)
+        return run.any_result(objective)
 
 
+@overload
 def compile_files(
-    *paths: str | os.PathLike[str], objective: str = "robot", **options: Any
-) -> CompileResult:
+    *paths: str | os.PathLike[str], objective: str = ..., backend: Literal["explicit"] = ...,
+    **options: Any,
+) -> CompileResult: ...
+@overload
+def compile_files(
+    *paths: str | os.PathLike[str], objective: str = ..., backend: str, **options: Any
+) -> CompileResult | SymbolicCompileResult: ...
+def compile_files(
+    *paths: str | os.PathLike[str], objective: str = "robot", backend: str = "explicit",
+    **options: Any,
+) -> CompileResult | SymbolicCompileResult:
     """Compile PDDL + task files into the template pair.
 
     ``paths`` are the domain and problem files (or one file with both) and
     the task file, in any order.  ``objective="human"`` compiles the human's
     formula with roles swapped (the simulated human's own templates).
     ``options`` are those of :class:`CompileOptions` (``dead_end``,
-    ``max_states``, ``ltl_timeout``, ``progress``, ``strict``, ``on_warning``).
+    ``max_states``, ``ltl_timeout``, ``progress``, ``strict``, ``on_warning``,
+    ``variable_order``); ``backend="symbolic"`` or ``"auto"`` may give a
+    :class:`hrli.symbolic_result.SymbolicCompileResult`.
     """
-    return compile_inputs(read_inputs(paths), objective=objective, **options)
+    return compile_inputs(read_inputs(paths), objective=objective, backend=backend, **options)
 
 
 def compile_pair(
@@ -624,6 +730,8 @@ def compile_pair(
         options = _options(keywords)
     elif keywords:
         raise HrliError("give the options either as CompileOptions or as keywords, not both")
+    if options.backend != "explicit":
+        raise HrliError("the runtime's two files are compiled by the explicit backend")
     with Compilation(inputs, options, objectives=OBJECTIVES) as run:
         robot = run.result("robot")
         human = run.result("human") if run.has_objective("human") else None
@@ -704,3 +812,58 @@ def compile_up(
         ) from None
     return compile_text(domain_text, problem_text, task, objective=objective, names=names,
                         **options)
+
+
+# ------------------------------------------------------------------ the symbolic backend
+def compile_symbolic(
+    domain: Any,
+    problem: Any,
+    task: Any,
+    automaton: Any,
+    *,
+    objective: str,
+    dead_end: str,
+    source: dict[str, Any],
+    timer: Any,
+    order: str = "object",
+    symbolic_domain: Any = None,
+) -> Any:
+    """The symbolic stages after parsing (the automaton already translated)."""
+    from hrli.compiler.symbolic_ground import (
+        build_symbolic_domain,
+        check_dead_ends,
+        reachable_states,
+    )
+    from hrli.compiler.symbolic_product import build_symbolic_product
+    from hrli.solver.symbolic import synthesize
+
+    with timer.stage("ground"):
+        sd = symbolic_domain
+        if sd is None:
+            sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end, order=order)
+        if dead_end == "error":
+            check_dead_ends(sd, reachable_states(sd))
+    with timer.stage("product"):
+        product = build_symbolic_product(sd, automaton, objective)
+    with timer.stage("solve"):
+        pair = synthesize(product.game)
+    from hrli.symbolic_result import SymbolicCompileResult
+
+    return SymbolicCompileResult(
+        domain, problem, task, sd, automaton, product, pair, objective, source, timer.seconds
+    )
+
+
+def explicit_fits(domain: Any, problem: Any, task: Any, dead_end: str) -> tuple[bool, Any]:
+    """Whether the explicit engine's estimated memory fits what is available.
+
+    Returns the verdict and the symbolic domain built for the count (reused
+    if the symbolic backend runs).
+    """
+    from hrli.compiler.symbolic_ground import build_symbolic_domain, reachable_states
+    from hrli.symbolic_result import EXPLICIT_BYTES_PER_STATE, available_memory
+
+    sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end)
+    b = sd.bdd
+    states = b.count(reachable_states(sd), b.cube(sd.variables))
+    return states * EXPLICIT_BYTES_PER_STATE <= available_memory(), sd
