@@ -4,21 +4,25 @@ Every module of the package is parsed with :mod:`ast`; every import counts,
 at the top, inside a function (lazy) or under ``TYPE_CHECKING``, and so does
 ``importlib.import_module("hrli.…")`` with a literal name.  The rule:
 
-* ``hrli.errors`` and ``hrli.fileio`` are neutral: they import nothing of
-  hrli but each other (fileio → errors);
+* ``hrli.errors``, ``hrli.fileio``, ``hrli.textfile`` and ``hrli.progress``
+  are neutral: they import nothing of hrli but each other, in that order
+  (errors first: it imports nothing);
 * ``hrli.grammars`` imports nothing of hrli (it is data for the compiler);
   ``hrli.domains`` (the bundled domains, and the writer of Overcooked-AI layouts as
   PDDL) only the neutral modules;
 * ``hrli.solver`` stands alone: the neutral modules and itself;
 * ``hrli.compiler`` reads the grammars and builds the solver's game types:
-  the neutral modules, the grammars, itself and ``hrli.solver.game``;
+  the neutral modules, the grammars, itself and ``hrli.solver.game`` (for the
+  symbolic backend ``hrli.solver.bdd`` and ``hrli.solver.symbolic``, where the
+  symbolic game type lives beside its solver);
 * ``hrli.runtime`` reads only the templates contract: the neutral modules and
   itself (never the compiler, the solver, the driver or the CLI);
 * ``hrli.envs`` (the bridges) drive the runtime: the neutral modules, the
   runtime and themselves;
-* the driver (``hrli.driver``, ``hrli.dump``) composes the stages and may
-  import all of them but the CLI; the CLI (``hrli.cli``, ``hrli.overcooked_cli``) and
-  the package's ``__init__`` sit on top.
+* the driver (``hrli.driver``, ``hrli.dump``, ``hrli.symbolic_result``)
+  composes the stages and may import all of them but the CLI; the CLI
+  (``hrli.cli``, ``hrli.overcooked_cli``) and the package's ``__init__`` sit
+  on top.
 """
 
 from __future__ import annotations
@@ -40,9 +44,10 @@ PACKAGES = {
     "envs": "hrli.envs",
     "domains": "hrli.domains",
 }
-NEUTRAL = ("hrli.errors", "hrli.fileio")
+NEUTRAL = ("hrli.errors", "hrli.fileio", "hrli.textfile", "hrli.progress")
 TOP = ("hrli", "hrli.cli", "hrli.overcooked_cli", "hrli.__main__")
-DRIVER = ("hrli.driver", "hrli.dump")
+GAME_TYPES = ("hrli.solver.game", "hrli.solver.bdd", "hrli.solver.symbolic")
+DRIVER = ("hrli.driver", "hrli.dump", "hrli.symbolic_result")
 
 
 def allowed(importer: str, imported: str) -> bool:
@@ -55,10 +60,8 @@ def allowed(importer: str, imported: str) -> bool:
         return True
     if importer in DRIVER:
         return not within(imported, "hrli.cli")
-    if importer == "hrli.errors":
-        return False
-    if importer == "hrli.fileio":
-        return imported == "hrli.errors"
+    if importer in NEUTRAL:  # each may use the ones before it
+        return imported in NEUTRAL[: NEUTRAL.index(importer)]
     if within(importer, "hrli.grammars"):
         return False
     if within(importer, "hrli.domains"):
@@ -66,7 +69,7 @@ def allowed(importer: str, imported: str) -> bool:
     if within(importer, "hrli.solver"):
         return within(imported, *NEUTRAL, "hrli.solver")
     if within(importer, "hrli.compiler"):
-        return within(imported, *NEUTRAL, "hrli.grammars", "hrli.compiler", "hrli.solver.game")
+        return within(imported, *NEUTRAL, "hrli.grammars", "hrli.compiler", *GAME_TYPES)
     if within(importer, "hrli.runtime"):
         return within(imported, *NEUTRAL, "hrli.runtime")
     if within(importer, "hrli.envs"):
@@ -86,8 +89,14 @@ def modules() -> Iterator[tuple[str, Path]]:
             yield ".".join([package, *parts]), path
 
 
-def imports(name: str, path: Path) -> Iterator[tuple[str, int]]:
-    """The hrli modules ``name`` imports, with line numbers (relative imports resolved)."""
+def imports(
+    name: str, path: Path, known: frozenset[str] = frozenset()
+) -> Iterator[tuple[str, int]]:
+    """The hrli modules ``name`` imports, with line numbers (relative imports resolved).
+
+    ``from package import module`` imports that module (``known`` are the
+    module names); ``from module import name`` imports the module.
+    """
     tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
     is_package = path.name == "__init__.py"
     for node in ast.walk(tree):
@@ -102,9 +111,9 @@ def imports(name: str, path: Path) -> Iterator[tuple[str, int]]:
                 module = ".".join(base + ([node.module] if node.module else []))
             else:
                 module = node.module or ""
-            yield module, node.lineno
             for alias in node.names:  # ``from hrli.compiler import task`` imports a module
-                yield f"{module}.{alias.name}", node.lineno
+                sub = f"{module}.{alias.name}"
+                yield (sub if sub in known else module), node.lineno
         elif (
             isinstance(node, ast.Call)
             and getattr(node.func, "attr", getattr(node.func, "id", None))
@@ -131,7 +140,7 @@ def test_every_import_follows_the_rule() -> None:
     assert {"hrli.driver", "hrli.runtime.controller", "hrli.compiler.task"} <= known
     broken = []
     for name, path in found.items():
-        for target, line in imports(name, path):
+        for target, line in imports(name, path, frozenset(known)):
             if not (target == "hrli" or target.startswith("hrli.")):
                 continue
             module = _is_module(target, known)
@@ -176,5 +185,5 @@ def test_the_scanner_sees_lazy_and_dynamic_imports(tmp_path: Path) -> None:
         "from .templates import load_templates\n",
         encoding="utf-8",
     )
-    seen = {t for t, _ in imports("hrli.runtime.m", src)}
+    seen = {t for t, _ in imports("hrli.runtime.m", src, frozenset({"hrli.runtime.templates"}))}
     assert {"hrli.driver", "hrli.cli", "hrli.runtime.templates"} <= seen
