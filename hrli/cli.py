@@ -67,6 +67,13 @@ def _compile_arguments(p: argparse.ArgumentParser, *, dump: bool = False) -> Non
         help="print statistics as JSON on stdout (without a task file: explore the "
         "classical one-player state space)",
     )
+    p.add_argument(
+        "--format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name, JSON "
+        "otherwise; without -o, binary beyond 2,000,000 edges)",
+    )
     p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
     p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
     p.add_argument(
@@ -160,6 +167,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
     p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
     _solver_argument(p)
+    p.add_argument(
+        "--output-format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name)",
+    )
     p.add_argument(
         "--dead-end",
         choices=("error", "lose"),
@@ -447,8 +460,11 @@ def cmd_compile(args: argparse.Namespace) -> int:
             symbolic = run.symbolic_result(args.objective)
             return _symbolic_summary(args, symbolic, stem, inputs.task[0])
         result = run.result(args.objective)
-    out = args.output or ((stem or Path(inputs.task[0]).stem) + ".templates.json")
-    result.save(out, timings=not args.no_timings, hoa=args.hoa, pg=args.pg)
+    binary = _binary_output(args.format, args.output, result.game.m)
+    out = args.output or (
+        (stem or Path(inputs.task[0]).stem) + (".templates.bin" if binary else ".templates.json")
+    )
+    result.save(out, timings=not args.no_timings, binary=binary, hoa=args.hoa, pg=args.pg)
     stats = result.stats
     if args.stats:
         print(
@@ -557,16 +573,34 @@ def cmd_solve(args: argparse.Namespace) -> int:
             regions["timings"] = timings
         write_atomic(args.output or "-", dumps(regions))
         return EXIT_OK if game.n and result.robot_wins[game.initial] else EXIT_NEGATIVE
-    doc = templates_document(
-        game,
-        pair,
-        source={"kind": fmt, "game": args.game},
-        stats={"vertices": game.n, "edges": game.m},
-        timings=timings,
-    )
-    text = dumps(doc)
-    write_atomic(args.output or "-", text)
+    fields: dict[str, Any] = {
+        "source": {"kind": fmt, "game": args.game},
+        "stats": {"vertices": game.n, "edges": game.m},
+        "timings": timings,
+    }
+    out = args.output or "-"
+    if _binary_output(args.output_format, out, 0):
+        from hrli.compiler.export import write_templates_binary
+
+        write_templates_binary(out, game, pair, **fields)
+    else:
+        write_atomic(out, dumps(templates_document(game, pair, **fields)))
     return EXIT_OK if pair.cooperative[game.initial] else EXIT_NEGATIVE
+
+
+#: Beyond this many edges a compile without ``-o`` writes the binary encoding.
+BINARY_DEFAULT_EDGES = 2_000_000
+
+
+def _binary_output(choice: str, output: str | None, edges: int) -> bool:
+    """Whether to write the binary templates encoding (docs/format.md, "Binary encoding")."""
+    if choice != "auto":
+        return choice == "binary"
+    if output is None:
+        return edges > BINARY_DEFAULT_EDGES
+    from hrli.compiler.export import binary_path
+
+    return binary_path(output)
 
 
 def _looks_like_hoa(path: str) -> bool:

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 import numpy as np
 
 from hrli import progress as progress_display
-from hrli.errors import HrliError
+from hrli.errors import HrliError, SourceError, SourcePos
 
 if TYPE_CHECKING:
     from hrli.compiler.automaton import ParityAutomaton, PendingTranslation, Translator
@@ -143,11 +143,6 @@ def _first_token(text: str) -> str:
     return ""
 
 
-def _is_pddl(text: str) -> bool:
-    """PDDL starts with ``(`` after comments or, if damaged, still holds a PDDL form."""
-    return _first_token(text) == "(" or bool(_DEFINE.search(_COMMENTS.sub("", text)))
-
-
 def read_inputs(paths: Sequence[str | os.PathLike[str]]) -> Inputs:
     """Read the input files once and tell PDDL from the task by content.
 
@@ -163,18 +158,31 @@ def read_inputs(paths: Sequence[str | os.PathLike[str]]) -> Inputs:
     task: tuple[str, str] | None = None
     for name in dict.fromkeys(names):
         text = _read(name)
-        if _is_pddl(text):
+        content = _COMMENTS.sub("", text)
+        if not content.strip():
+            raise SourceError("the file holds nothing but comments", SourcePos(name, 1, 1))
+        if _first_token(text) == "(" or _DEFINE.search(content):
             pddl.append((name, text))
         elif task is None:
             task = (name, text)
         else:
-            raise HrliError(f"two task files given: {task[0]} and {name}")
+            raise SourceError(
+                f"two task files given: {task[0]} and this one",
+                SourcePos(name, 1, 1),
+                hint="a PDDL domain or problem starts with '(define'; if one of the two is "
+                "PDDL, its beginning is damaged",
+            )
     if not pddl:
         raise HrliError(
             "no PDDL file given (expected a domain and a problem, or one file with both)"
         )
     if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(n for n, _ in pddl)}")
+        raise SourceError(
+            f"too many PDDL files: {', '.join(n for n, _ in pddl[:2])} and this one",
+            SourcePos(pddl[2][0], 1, 1),
+            hint="give a domain and a problem (or one file with both) and the task file; "
+            "a task file does not start with '('",
+        )
     source = {"kind": "pddl", "files": names, "task": task[0] if task else None}
     return Inputs(tuple(pddl), task, source)
 
@@ -566,11 +574,13 @@ class CompileResult:
         path: str | os.PathLike[str],
         *,
         timings: bool = True,
+        binary: bool = False,
         hoa: str | os.PathLike[str] | None = None,
         pg: str | os.PathLike[str] | None = None,
     ) -> dict[str, float]:
         """Write the templates file to ``path`` (``-``: stdout), atomically.
 
+        ``binary`` writes its binary encoding instead of JSON (docs/format.md);
         ``hoa``/``pg`` also write the game in HOA or pgsolver format.  Each
         writer is a timed stage (``export``, ``hoa``, ``pg``), added to
         :attr:`timings`; returns those seconds.
@@ -579,7 +589,22 @@ class CompileResult:
 
         timer = Timer()
         with timer.stage("export"):
-            write_atomic(os.fspath(path), dumps(self.document(timings)))
+            if binary:
+                from hrli.compiler.export import write_templates_binary
+
+                write_templates_binary(
+                    os.fspath(path),
+                    self.game,
+                    self.templates,
+                    source=self.source,
+                    objective=self.objective,
+                    domain=binary_domain(self.graph, self.product),
+                    automaton=self.automaton,
+                    stats=self.stats,
+                    timings=self.timings if timings else None,
+                )
+            else:
+                write_atomic(os.fspath(path), dumps(self.document(timings)))
         if hoa is not None:
             with timer.stage("hoa"):
                 write_atomic(os.fspath(hoa), game_to_hoa(self.game))
@@ -631,6 +656,50 @@ def _domain_view(result: CompileResult) -> Any:
         state_label=label,
         vertex_state=product.state,
         vertex_automaton_state=product.automaton_state,
+        edge_action=edge_action,
+    )
+
+
+def binary_domain(graph: Any, product: Any) -> Any:
+    """The domain side of the binary encoding, as arrays (see ``BinaryDomain``)."""
+    from hrli.compiler.export import BinaryDomain
+
+    n = graph.n_states
+    names = list(graph.fluents) + list(graph.derived)
+    order = np.argsort(np.array(names, dtype=object), kind="stable")
+    n_fluents = len(graph.fluents)
+    bits = np.ascontiguousarray(graph.bits, dtype="<u8").view(np.uint8).reshape(n, -1)
+    width = (len(names) + 7) // 8
+    if not graph.derived and bool(np.all(order == np.arange(len(names)))):
+        # Fluents already in name order: the bitset rows are the packed matrix.
+        packed = bits[:, :width]
+    else:
+        packed = np.zeros((n, width), dtype=np.uint8)
+        step = 1 << 18
+        for lo in range(0, n, step):
+            rows = np.unpackbits(bits[lo : lo + step], axis=1, bitorder="little")
+            matrix = rows[:, :n_fluents].astype(bool)
+            if graph.derived:
+                matrix = np.concatenate(
+                    [matrix, graph.derived_values(graph.bits[lo : lo + step])], axis=1
+                )
+            packed[lo : lo + step] = np.packbits(matrix[:, order], axis=1, bitorder="little")
+    labels = np.packbits(np.asarray(graph.labels, dtype=bool), axis=1, bitorder="little")
+    label = np.zeros(n, dtype=np.uint64)
+    for byte in range(labels.shape[1]):
+        label |= labels[:, byte].astype(np.uint64) << np.uint64(8 * byte)
+    edge_action = np.asarray(graph.edge_action)
+    if not product.identity:
+        edge_action = edge_action[product.domain_edge]
+    return BinaryDomain(
+        propositions=tuple(graph.propositions),
+        atoms=tuple(np.array(names, dtype=object)[order].tolist()),
+        state_atoms=packed,
+        state_owner=np.asarray(graph.owner),
+        state_label=label,
+        vertex_state=product.state,
+        vertex_automaton_state=product.automaton_state,
+        actions=tuple(graph.actions),
         edge_action=edge_action,
     )
 
