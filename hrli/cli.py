@@ -230,42 +230,89 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
-    p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
-    p.add_argument("name", choices=("gridworld", "overcooked"))
-    p.add_argument("--out", default="results", metavar="DIR")
-    p.add_argument("--runs", type=int, default=10)
-    p.add_argument("--max-moves", type=int, default=500)
-    p.add_argument("--workers", type=int, default=2)
+    p = sub.add_parser(
+        "experiment",
+        help="reproduce the paper's experiments (CSV + figures)",
+        description="Section V of the paper: for each scenario, each feedback threshold α and "
+        "each run, one interaction between the adaptive robot and a simulated human, with two "
+        "baselines (a non-adaptive robot, a robot without feedback). Writes runs.csv (appended "
+        "run by run: Ctrl-C keeps every finished run, --resume plays the rest), series.csv, "
+        "summary.csv, timeseries.csv and figures (mean over runs, band ± 1 sd). "
+        "Two regimes (docs/experiments.md): --preset paper, the protocol as the paper states "
+        "it, where robot and human pick uniformly among their template-allowed actions (the "
+        "Overcooked cooks then deliver about 2 soups in 500 moves); and --preset "
+        "goal-directed (--progress 0.9 --human-progress 0.9), where each agent, at a source of "
+        "its own template's live groups, takes one of their edges with probability 0.9 and "
+        "otherwise any allowed action, which delivers the paper's 10 soups.",
+        epilog="Settings not given come from the preset (default: paper), or with --resume "
+        "from the interrupted experiment's experiment.json.",
+    )
+    p.add_argument("name", choices=("gridworld", "overcooked"), help="which experiment")
+    p.add_argument("--out", default="results", metavar="DIR",
+                   help="where to write the results (default: results)")
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESET_NAMES),
+        help="a protocol: paper (α 0.00–0.10, 10 runs, 500 moves or 10 soups, uniform "
+        "agents) or goal-directed (the same with --progress 0.9 --human-progress 0.9); "
+        "options given beside it win (default: paper)",
+    )
+    p.add_argument("--resume", action="store_true",
+                   help="finish the interrupted experiment in --out: play only the runs "
+                   "runs.csv does not have, with its recorded settings")
+    p.add_argument("--runs", type=int, metavar="N", help="runs per scenario, variant and α "
+                   "(default: 10)")
+    p.add_argument("--max-moves", type=int, metavar="N",
+                   help="stop a run after N moves, robot's and human's together (default: 500)")
+    p.add_argument("--soups", type=int, metavar="N",
+                   help="overcooked: stop a run after N delivered soups (default: 10)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes that play runs; never capped (default: the cores this process may "
+        "use)",
+    )
     p.add_argument(
         "--alphas",
         type=_alphas,
         metavar="A,B,...",
-        help="feedback thresholds (default 0.00,0.01,...,0.10)",
+        help="feedback thresholds (default: 0.00,0.01,...,0.10)",
     )
     p.add_argument(
         "--scenarios",
         type=lambda t: t.split(","),
         metavar="NAME,...",
-        help="only these scenarios (overcooked: identical,incompatible,compatible)",
+        help="only these scenarios (overcooked: identical,incompatible,compatible; "
+        "default: all)",
     )
-    p.add_argument("--seed", type=int)
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--comply", type=float, help="probability the human heeds feedback")
+    p.add_argument("--seed", type=int, help="base of the per-run seeds (default: 0)")
+    p.add_argument("--window", type=int, metavar="N",
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--comply", type=float, metavar="P",
+                   help="probability the human heeds feedback (default: 1.0)")
     p.add_argument(
         "--progress",
         type=float,
-        help="robot's bias towards its own live-group edges (0 = uniform, the paper)",
+        metavar="P",
+        help="the robot's bias towards its own live-group edges: 0 = uniform, the paper's "
+        "mechanism; 0.9 = goal-directed (default: 0)",
     )
     p.add_argument(
         "--human-progress",
         type=float,
-        help="the simulated human's bias towards its own live-group edges",
+        metavar="P",
+        help="the simulated human's bias towards its own live-group edges (default: 0)",
     )
     p.add_argument(
         "--live-rule",
         choices=("every-skip", "repeat-skip", "lasso"),
-        help="when skipping a live group counts as a violation (docs/runtime.md)",
+        help="when skipping a live group counts as a violation (docs/runtime.md; "
+        "default: every-skip)",
     )
+    p.add_argument("--events", action="store_true",
+                   help="also write each run's per-move event log to DIR/events/ (with the "
+                   "templates in DIR/compiled/; large: ≈ 25 MB per Overcooked scenario)")
     p.add_argument(
         "--domains",
         metavar="DIR",
@@ -604,6 +651,10 @@ def cmd_ros(args: argparse.Namespace) -> int:
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
     return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
+
+
+#: hrli.runtime.experiment.PRESETS, named here so that --help imports nothing more.
+PRESET_NAMES = ("paper", "goal-directed")
 
 
 def _name_stem(files: Sequence[str]) -> str | None:

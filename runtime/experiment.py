@@ -15,11 +15,17 @@ data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: pass
 ``compile_fn`` (the CLI passes ``hrli.driver.compile_files``) or already compiled
 ``files``.
 
-Outputs, in ``out_dir`` (all written via a temporary file and a rename):
-``runs.csv`` (one row per run), ``summary.csv`` (mean and standard
-deviation per scenario, variant and α), ``timeseries.csv`` (the mean over
-runs of each metric after every ``stride`` moves) and one PNG per scenario
-in the style of the paper's Fig. 3, plus ``summary.png``.
+Outputs, in ``out_dir``: ``runs.csv`` (one row per run) and ``series.csv``
+(each run's metrics every ``stride`` moves), both appended run by run so an
+interrupted experiment keeps every finished run and ``resume`` completes it
+(hrli.runtime.runlog; ``experiment.json`` holds the settings);
+``summary.csv`` (mean and standard deviation per scenario, variant and α),
+``timeseries.csv`` (mean and standard deviation over runs after every
+``stride`` moves), and figures drawn from those two tables: one PNG per
+scenario in the style of the paper's Fig. 3, plus ``summary_<name>.png``,
+each curve the mean over runs with a band of ± one standard deviation.
+Per-move event logs (``events/``, with the templates they were played on
+in ``compiled/``) only with ``events``.
 """
 
 from __future__ import annotations
@@ -28,17 +34,21 @@ import argparse
 import csv
 import io
 import math
+import multiprocessing
 import os
 import random
+import signal
 import sys
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+import tempfile
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from hrli import progress as display
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime import runlog
 from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
     CompileFn,
@@ -51,7 +61,29 @@ from hrli.runtime.simulate import (
 
 ALPHAS: tuple[float, ...] = tuple(round(0.01 * i, 2) for i in range(11))
 VARIANTS = ("adaptive", "non-adaptive", "no-feedback")
-MAX_WORKERS = 2  # the machine is shared: never more than two processes
+
+
+def default_workers() -> int:
+    """The cores this process may run on (its CPU affinity), at least one."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+#: Settings of an experiment (what ``experiment.json`` records and resume compares).
+SETTINGS = ("scenarios", "alphas", "runs", "max_moves", "soups", "window", "comply", "seed",
+            "baselines", "stride", "progress", "human_progress", "live_rule")
+#: ``hrli experiment --preset``: ``paper`` is Section V's protocol as written
+#: (agents choose uniformly among allowed actions); ``goal-directed`` adds the
+#: bias towards each agent's own live groups with which the cooks deliver the
+#: paper's 10 soups (docs/experiments.md, "Two regimes").
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"alphas": list(ALPHAS), "runs": 10, "max_moves": 500, "soups": 10,
+              "window": 100, "comply": 1.0, "seed": 0, "progress": 0.0,
+              "human_progress": 0.0, "live_rule": "every-skip"},
+}
+PRESETS["goal-directed"] = {**PRESETS["paper"], "progress": 0.9, "human_progress": 0.9}
 
 
 @dataclass(frozen=True)
@@ -144,6 +176,8 @@ class Job:
     progress: float = 0.0
     human_progress: float = 0.0
     live_rule: str = "every-skip"
+    #: where to write the run's per-move event log (None: no log)
+    events: str | None = None
 
 
 @dataclass
@@ -249,6 +283,7 @@ def _run_job(job: Job) -> RunRow:
         progress=job.progress,
         human_progress=job.human_progress,
         live_rule=job.live_rule,
+        log=job.events,
     )
     return run_row(job, result)
 
@@ -342,20 +377,45 @@ class ExperimentResult:
         return self.exit_code
 
 
+def run_cells(r: RunRow) -> list[Any]:
+    """The cells of ``r``'s line in ``runs.csv``."""
+    return [r.scenario, r.variant, r.alpha, r.run, r.seed] + [r.summary[c] for c in RUN_COLUMNS]
+
+
+def _runs_table(rows: Sequence[RunRow]) -> str:
+    log = runlog.RunLog(Path(), RUN_COLUMNS)
+    return runlog.line(log.runs_header) + "".join(runlog.line(run_cells(r)) for r in rows)
+
+
+TIMESERIES_COLUMNS = ("robot", "human", "both", "feedback")
+
+
+def timeseries_table(rows: Sequence[RunRow]) -> str:
+    """``timeseries.csv``: per scenario, variant, α and sampled move, mean and sd over runs."""
+    groups: dict[tuple[str, int, float], list[RunRow]] = {}
+    for r in sorted(rows, key=lambda r: (*_key(r), r.run)):
+        groups.setdefault(_key(r), []).append(r)
+    ts_rows = []
+    for key in sorted(groups):
+        g = groups[key]
+        for i, (t, *_rest) in enumerate(g[0].series):
+            cells = [g[0].scenario, g[0].variant, g[0].alpha, t]
+            stats = [_mean_sd([r.series[i][j] for r in g]) for j in range(1, 5)]
+            cells += [m for m, _, _ in stats] + [sd for _, sd, _ in stats]
+            ts_rows.append(cells)
+    header = ("scenario", "variant", "alpha", "move", *TIMESERIES_COLUMNS,
+              *(f"{c}_sd" for c in TIMESERIES_COLUMNS))
+    return _csv(ts_rows, header)
+
+
 def write_outputs(
     name: str, scenarios: Sequence[Scenario], rows: list[RunRow], out: Path, figures: bool = True
 ) -> dict[str, Path]:
+    """``runs.csv`` (sorted), ``summary.csv``, ``timeseries.csv`` and, from those, the figures."""
     rows = sorted(rows, key=lambda r: (*_key(r), r.run))
     files: dict[str, Path] = {}
-    runs_csv = _csv(
-        (
-            [r.scenario, r.variant, r.alpha, r.run, r.seed] + [r.summary[c] for c in RUN_COLUMNS]
-            for r in rows
-        ),
-        ("scenario", "variant", "alpha", "run", "seed", *RUN_COLUMNS),
-    )
     files["runs"] = out / "runs.csv"
-    _write_atomic(files["runs"], runs_csv)
+    _write_atomic(files["runs"], _runs_table(rows))
 
     groups: dict[tuple[str, int, float], list[RunRow]] = {}
     for r in rows:
@@ -372,65 +432,95 @@ def write_outputs(
     for metric in SUMMARY_METRICS:
         header += [f"{metric}_mean", f"{metric}_sd"]
     files["summary"] = out / "summary.csv"
-    _write_atomic(files["summary"], _csv(summary_rows, header))
+    summary_text = _csv(summary_rows, header)
+    _write_atomic(files["summary"], summary_text)
 
-    ts_rows = []
-    for key in sorted(groups):
-        g = groups[key]
-        for i, (t, *_rest) in enumerate(g[0].series):
-            vals = [_mean_sd([r.series[i][j] for r in g])[0] for j in range(1, 5)]
-            ts_rows.append([g[0].scenario, g[0].variant, g[0].alpha, t, *vals])
     files["timeseries"] = out / "timeseries.csv"
-    _write_atomic(
-        files["timeseries"],
-        _csv(
-            ts_rows, ("scenario", "variant", "alpha", "move", "robot", "human", "both", "feedback")
-        ),
-    )
+    ts_text = timeseries_table(rows)
+    _write_atomic(files["timeseries"], ts_text)
     if figures:
         from hrli.runtime import plots
 
+        # The figures are drawn from the tables just written, not from the runs.
+        ts_table = list(csv.DictReader(io.StringIO(ts_text)))
+        summary_table = list(csv.DictReader(io.StringIO(summary_text)))
         for scen in scenarios:
             path = out / f"fig_{name}_{scen.name}.png"
-            plots.scenario_figure(scen, [r for r in rows if r.scenario == scen.name], path)
+            plots.scenario_figure(scen, [r for r in ts_table if r["scenario"] == scen.name], path)
             files[f"fig_{scen.name}"] = path
         path = out / f"summary_{name}.png"
-        plots.summary_figure(name, scenarios, rows, path)
+        plots.summary_figure(name, scenarios, summary_table, path)
         files["summary_png"] = path
     return files
 
 
 # ------------------------------------------------------------------ entry point
 def main_experiment_cli(ns: argparse.Namespace) -> int:
-    """``hrli experiment NAME --out DIR --runs N --max-moves M --workers W`` (a Namespace).
+    """``hrli experiment NAME …`` from the CLI's Namespace; returns the exit code.
 
-    Optional attributes: ``alphas``, ``seed``, ``window``, ``comply``,
-    ``progress``, ``human_progress``, ``scenarios``, ``compile_fn``, ``root``
-    (the directory of the domains; the CLI passes the bundled one).  PDDL is
-    compiled with ``hrli.driver.compile_files`` unless ``compile_fn`` is given.
+    Settings (:data:`SETTINGS`) left ``None`` come from ``ns.preset``
+    (default ``paper``, :data:`PRESETS`), or with ``ns.resume`` from the
+    interrupted experiment's ``experiment.json``; a setting given explicitly
+    that disagrees with the recorded one is an error.  Other attributes:
+    ``out``, ``workers``, ``events``, ``compile_fn``, ``root`` (the
+    directory of the domains; the CLI passes the bundled one).
     """
-    kwargs: dict[str, Any] = {}
-    for key in (
-        "runs",
-        "max_moves",
-        "workers",
-        "alphas",
-        "seed",
-        "window",
-        "comply",
-        "progress",
-        "human_progress",
-        "scenarios",
-        "soups",
-        "live_rule",
-        "root",
-    ):
-        value = getattr(ns, key, None)
-        if value is not None:
-            kwargs[key] = value
+    out = Path(getattr(ns, "out", None) or "results")
+    given = {k: getattr(ns, k) for k in SETTINGS if getattr(ns, k, None) is not None}
+    preset = getattr(ns, "preset", None)
+    if preset is not None:
+        given = {**PRESETS[preset], **given}
+    if getattr(ns, "resume", False):
+        settings = _recorded(out, ns.name)
+        _agree(out, given, settings)
+    else:
+        settings = {**PRESETS["paper"], **given}
     compile_fn = getattr(ns, "compile_fn", None) or default_compile_fn()
-    main_experiment(ns.name, getattr(ns, "out", None) or "results", compile_fn=compile_fn, **kwargs)
+    main_experiment(
+        ns.name,
+        out,
+        compile_fn=compile_fn,
+        root=getattr(ns, "root", None),
+        workers=getattr(ns, "workers", None),
+        resume=bool(getattr(ns, "resume", False)),
+        events=bool(getattr(ns, "events", False)),
+        **settings,
+    )
     return 0
+
+
+def _normal(key: str, value: Any) -> Any:
+    """A setting as JSON keeps it (lists, floats), so that recorded and asked compare equal."""
+    if key == "alphas":
+        return [float(a) for a in value]
+    if key == "scenarios":
+        return None if value is None else list(value)
+    if key in ("comply", "progress", "human_progress") and value is not None:
+        return float(value)
+    return value
+
+
+def _recorded(out: Path, name: str) -> dict[str, Any]:
+    config = runlog.RunLog(out, RUN_COLUMNS).read_config()
+    if config is None:
+        raise HrliError(f"nothing to resume in {out}: it has no experiment.json")
+    if config.get("experiment") != name:
+        raise HrliError(
+            f"{out} holds the experiment {config.get('experiment')!r}, not {name!r}"
+        )
+    settings: dict[str, Any] = config["settings"]
+    return settings
+
+
+def _agree(out: Path, asked: Mapping[str, Any], recorded: Mapping[str, Any]) -> None:
+    for key in sorted(asked):
+        if key in recorded and _normal(key, asked[key]) != _normal(key, recorded[key]):
+            flag = "--" + key.replace("_", "-")
+            raise HrliError(
+                f"{out}/experiment.json was started with {flag} {recorded[key]!r}, not "
+                f"{asked[key]!r}: resume with the same settings (or leave them out), or "
+                "start anew in another --out"
+            )
 
 
 def main_experiment(
@@ -448,7 +538,7 @@ def main_experiment(
     comply: float = 1.0,
     seed: int = 0,
     baselines: bool = True,
-    workers: int = MAX_WORKERS,
+    workers: int | None = None,
     stride: int = 5,
     progress: float = 0.0,
     human_progress: float = 0.0,
@@ -458,15 +548,22 @@ def main_experiment(
     table: Mapping[str, Sequence[Scenario]] | None = None,
     log: IO[str] | None = None,
     runner: Callable[[Job], RunRow] | None = None,
+    resume: bool = False,
+    events: bool = False,
 ) -> ExperimentResult:
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
     ``files`` maps a scenario name to its compiled (robot, human) JSON files;
-    scenarios missing from it are compiled with ``compile_fn`` into
-    ``out_dir/compiled``.  ``workers`` ≤ 2 processes (1 runs in-process).
+    scenarios missing from it are compiled with ``compile_fn`` (into a
+    temporary directory, or ``out_dir/compiled`` with ``events``).
+    ``workers`` processes play the runs (default: the cores available,
+    :func:`default_workers`; 1 runs in-process).  Every finished run is
+    appended to ``runs.csv`` and ``series.csv`` at once; ``resume`` runs
+    only the runs those files do not have yet, with the settings recorded in
+    ``experiment.json`` (which must equal the ones given).  ``events``
+    writes each run's per-move log to ``out_dir/events/``.
     ``name`` may also be the CLI's ``argparse.Namespace`` (see
-    :func:`main_experiment_cli`, which the CLI may call directly: it
-    returns the exit code).
+    :func:`main_experiment_cli`).
     ``progress``/``human_progress`` set the optional bias of robot and
     human towards their own live-group edges (0, the default, is the
     paper's uniform choice; see docs/runtime.md).  ``runner`` plays one
@@ -493,14 +590,128 @@ def main_experiment(
         chosen = [c for c in chosen if c.name in scenarios]
     if any(not 0.0 <= a <= 1.0 for a in alphas):
         raise HrliError("every alpha must lie in [0, 1]")
+    if workers is not None and workers < 1:
+        raise HrliError(f"--workers must be at least 1, not {workers}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    base = Path(root) if root is not None else None
     if log is None:
         log = sys.stderr
+    settings = {key: _normal(key, value) for key, value in (
+        ("scenarios", scenarios), ("alphas", alphas), ("runs", runs), ("max_moves", max_moves),
+        ("soups", soups), ("window", window), ("comply", comply), ("seed", seed),
+        ("baselines", baselines), ("stride", stride), ("progress", progress),
+        ("human_progress", human_progress), ("live_rule", live_rule))}
+    store = runlog.RunLog(out, RUN_COLUMNS)
+    done = _finished_runs(store, name, settings, resume, max_moves // stride)
 
-    compiled: dict[str, tuple[str, str]] = {}
+    plan: list[tuple[Scenario, str, float | None, int, int]] = []
     for scen in chosen:
+        variants = VARIANTS if baselines else ("adaptive",)
+        for variant in variants:
+            alpha_list: list[float | None] = [None] if variant == "no-feedback" else list(alphas)
+            for ai, alpha in enumerate(alpha_list):
+                for run in range(runs):
+                    # Paired seeds: run r at α_i uses the same seed in every variant;
+                    # the no-feedback baseline reuses the seeds of the first α.
+                    plan.append((scen, variant, alpha, run, run_seed(seed, scen.name, ai, run)))
+    kept = [done[k] for k in sorted(done, key=_plan_order(plan)) if k in _keys(plan)]
+    todo = [p for p in plan if (p[0].name, p[1], p[2], p[3]) not in done]
+
+    with tempfile.TemporaryDirectory(prefix="hrli-experiment-") as scratch:
+        where = out / "compiled" if events else Path(scratch)
+        compiled = _compiled(name, [s for s in chosen if any(p[0] is s for p in todo)],
+                             files, compile_fn, root, where, log)
+        jobs = [
+            Job(scen, *compiled[scen.name], variant, alpha, run, run_seed_, max_moves, soups,
+                window, comply, stride, progress, human_progress, live_rule,
+                events=str(_event_path(out, scen.name, variant, alpha, run)) if events else None)
+            for scen, variant, alpha, run, run_seed_ in todo
+        ]
+        store.write_config({"experiment": name, "settings": settings, "finished": False})
+        store.start([(run_cells(r), r.series) for r in kept])
+        rows = list(kept)
+        try:
+            rows += _play(name, jobs, workers, runner or _run_job, store, len(kept), len(plan),
+                          log)
+        except BaseException:
+            store.close()
+            if todo:
+                finished = len(rows) + _count_new(store)
+                print(
+                    f"{name}: stopped after {finished} of {len(plan)} runs; {store.runs_path} "
+                    f"keeps them, and 'hrli experiment {name} --out {out} --resume' "
+                    "finishes the experiment",
+                    file=log,
+                )
+            raise
+    store.close()
+    written = write_outputs(name, chosen, rows, out, figures=figures)
+    store.write_config({"experiment": name, "settings": settings, "finished": True})
+    for key, path in sorted(written.items()):
+        print(f"wrote {key}: {path}", file=log)
+    return ExperimentResult(out, rows, written)
+
+
+def _keys(plan: Sequence[tuple[Scenario, str, float | None, int, int]]) -> set[runlog.Key]:
+    return {(s.name, v, a, r) for s, v, a, r, _ in plan}
+
+
+def _plan_order(
+    plan: Sequence[tuple[Scenario, str, float | None, int, int]],
+) -> Callable[[runlog.Key], int]:
+    index = {(s.name, v, a, r): i for i, (s, v, a, r, _) in enumerate(plan)}
+    return lambda key: index.get(key, len(index))
+
+
+def _count_new(store: runlog.RunLog) -> int:
+    """Runs in ``runs.csv`` now, minus those it was started with (for the message)."""
+    runs, _ = store.read()
+    return len(runs) - store.kept
+
+
+def _finished_runs(
+    store: runlog.RunLog, name: str, settings: dict[str, Any], resume: bool, points: int
+) -> dict[runlog.Key, RunRow]:
+    """The runs already on disk (with ``resume``), after checking the recorded settings."""
+    config = store.read_config()
+    if not resume:
+        if config is not None and not config.get("finished", True):
+            raise HrliError(
+                f"{store.out} holds an unfinished experiment ({config.get('experiment')}): "
+                "add --resume to finish it, or choose another --out (or remove it) to start anew"
+            )
+        return {}
+    if config is None:
+        raise HrliError(f"nothing to resume in {store.out}: it has no experiment.json")
+    if config.get("experiment") != name:
+        raise HrliError(f"{store.out} holds the experiment {config.get('experiment')!r}, "
+                        f"not {name!r}")
+    _agree(store.out, settings, config["settings"])
+    runs, series = store.read()
+    done: dict[runlog.Key, RunRow] = {}
+    for r in runs:
+        key: runlog.Key = (r["scenario"], r["variant"], r["alpha"], r["run"])
+        points_of = series.get(key, [])
+        if len(points_of) != points:  # its series was cut short: play the run again
+            continue
+        summary = {c: r[c] for c in RUN_COLUMNS}
+        done[key] = RunRow(r["scenario"], r["variant"], r["alpha"], r["run"], r["seed"],
+                           summary, [tuple(p) for p in points_of])
+    return done
+
+
+def _compiled(
+    name: str,
+    scenarios: Sequence[Scenario],
+    files: Mapping[str, tuple[str, str]] | None,
+    compile_fn: CompileFn | None,
+    root: str | os.PathLike[str] | None,
+    where: Path,
+    log: IO[str],
+) -> dict[str, tuple[str, str]]:
+    """The (robot, human) templates files of each scenario: given, or compiled into ``where``."""
+    compiled: dict[str, tuple[str, str]] = {}
+    for scen in scenarios:
         if files is not None and scen.name in files:
             compiled[scen.name] = files[scen.name]
             continue
@@ -508,13 +719,14 @@ def main_experiment(
             raise HrliError(
                 f"scenario {scen.name!r} has no compiled files and no compile function was given"
             )
-        if base is None:
+        if root is None:
             raise HrliError(
                 f"scenario {scen.name!r}: to compile it, give root, the directory of the domains"
             )
+        base = Path(root)
         paths = []
         for objective in ("robot", "human"):
-            target = out / "compiled" / f"{name}-{scen.name}.{objective}.json"
+            target = where / f"{name}-{scen.name}.{objective}.json"
             print(f"compiling {scen.name} ({objective}) ...", file=log)
             compile_to_file(
                 compile_fn,
@@ -524,50 +736,62 @@ def main_experiment(
             )
             paths.append(str(target))
         compiled[scen.name] = (paths[0], paths[1])
-
-    jobs: list[Job] = []
-    for scen in chosen:
-        rf, hf = compiled[scen.name]
-        variants = VARIANTS if baselines else ("adaptive",)
-        for variant in variants:
-            alpha_list: list[float | None] = [None] if variant == "no-feedback" else list(alphas)
-            for ai, alpha in enumerate(alpha_list):
-                for run in range(runs):
-                    # Paired seeds: run r at α_i uses the same seed in every variant;
-                    # the no-feedback baseline reuses the seeds of the first α.
-                    jobs.append(
-                        Job(
-                            scen,
-                            rf,
-                            hf,
-                            variant,
-                            alpha,
-                            run,
-                            run_seed(seed, scen.name, ai, run),
-                            max_moves,
-                            soups,
-                            window,
-                            comply,
-                            stride,
-                            progress,
-                            human_progress,
-                            live_rule,
-                        )
-                    )
-    print(f"{name}: {len(jobs)} runs on {min(workers, MAX_WORKERS)} worker(s)", file=log)
-    rows = _execute(jobs, workers, runner or _run_job)
-    written = write_outputs(name, chosen, rows, out, figures=figures)
-    for key, path in sorted(written.items()):
-        print(f"wrote {key}: {path}", file=log)
-    return ExperimentResult(out, rows, written)
+    return compiled
 
 
-def _execute(jobs: list[Job], workers: int, runner: Callable[[Job], RunRow]) -> list[RunRow]:
-    workers = max(1, min(workers, MAX_WORKERS))
+def _event_path(out: Path, scenario: str, variant: str, alpha: float | None, run: int) -> Path:
+    tag = "none" if alpha is None else f"{alpha:g}"
+    return out / "events" / f"{scenario}-{variant}-a{tag}-r{run}.jsonl"
+
+
+def _play(
+    name: str,
+    jobs: list[Job],
+    workers: int | None,
+    runner: Callable[[Job], RunRow],
+    store: runlog.RunLog,
+    done: int,
+    total: int,
+    log: IO[str],
+) -> list[RunRow]:
+    """Play ``jobs``, appending each finished run to the store; a progress bar on stderr."""
+    asked = default_workers() if workers is None else workers
+    used = max(1, min(asked, len(jobs)))
+    note = f" (only {len(jobs)} runs to play)" if used < asked else ""
+    before = f", {done} done before" if done else ""
+    print(f"{name}: {len(jobs)} runs{before} on {used} worker(s){note}", file=log)
+    rows: list[RunRow] = []
+    bar = display.bar(name, total, unit="run", initial=done)
+    try:
+        for row in _execute(jobs, used, runner):
+            store.append(run_cells(row), row.series)
+            rows.append(row)
+            bar.update(1)
+    finally:
+        bar.close()
+    return rows
+
+
+def _ignore_interrupts() -> None:
+    """In a worker: Ctrl-C and SIGTERM are the parent's to handle (it stops the pool)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _execute(jobs: list[Job], workers: int, runner: Callable[[Job], RunRow]) -> Iterator[RunRow]:
+    """Each run's row as soon as it is finished (in any order; the outputs are sorted)."""
     if workers == 1 or len(jobs) < 2:
-        return [runner(j) for j in jobs]
-    # Jobs are ordered by scenario, so with contiguous chunks each worker loads
-    # a scenario's two files once (hrli.runtime.simulate caches them by path).
-    chunk = max(1, len(jobs) // (workers * 8))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(runner, jobs, chunksize=chunk))
+        for job in jobs:
+            yield runner(job)
+        return
+    # Jobs are ordered by scenario, so each worker loads a scenario's two
+    # files about once (hrli.runtime.simulate caches them by path).
+    pool = multiprocessing.get_context().Pool(workers, initializer=_ignore_interrupts)
+    try:
+        yield from pool.imap_unordered(runner, jobs, chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()

@@ -348,9 +348,11 @@ def series(report: ReplayReport, stride: int = 1) -> list[tuple[int, float, floa
 
 def plot_replay(report: ReplayReport, path: str) -> str:
     """Draw the session as one panel of the experiment figures (hrli.runtime.plots, Fig. 3)."""
+    import csv
+    import io
     from pathlib import Path
 
-    from hrli.runtime.experiment import RunRow, Scenario
+    from hrli.runtime.experiment import RunRow, Scenario, timeseries_table
     from hrli.runtime.plots import scenario_figure
     from hrli.runtime.readings import Recipe
 
@@ -374,7 +376,9 @@ def plot_replay(report: ReplayReport, path: str) -> str:
         report.summary(),
         series(report),
     )
-    scenario_figure(scen, [row], Path(path))
+    # Drawn from the table the experiment writes (timeseries.csv), as its figures are.
+    table = list(csv.DictReader(io.StringIO(timeseries_table([row]))))
+    scenario_figure(scen, table, Path(path))
     return path
 
 

@@ -227,7 +227,7 @@ def test_experiment_writes_csv_and_figures(tmp_path: Path) -> None:
     # α = 0 with a fully compliant human: after at most one o2 soup the human
     # is asked for o3 for the rest of the run (window 100 > 10 soups).
     for r in rows:
-        if r["variant"] == "adaptive" and r["alpha"] == "0":
+        if r["variant"] == "adaptive" and float(r["alpha"]) == 0.0:
             assert float(r["robot_pct"]) >= 90.0
         if r["variant"] == "no-feedback":
             assert float(r["feedback_frequency"]) == 0.0
