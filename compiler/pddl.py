@@ -594,7 +594,33 @@ def _source_line(text: str, line: int) -> str | None:
     return lines[line - 1] if line <= len(lines) else None
 
 
+#: Longest name (or number) a PDDL file may use.  The templates file of
+#: format version 1 repeats names on every edge (the action and its
+#: arguments) and in every state (its atoms), so its size is a name's length
+#: times the size of the game: a 100 KB object name made a 1.3 GB file of a
+#: small game.  No planning benchmark comes near this limit (IPC names are
+#: under 50 characters).
+MAX_NAME_LENGTH = 256
+_LONG_TOKEN = re.compile(r"[^\s();]{" + str(MAX_NAME_LENGTH + 1) + ",}")
+
+
+def _check_token_lengths(text: str, file: str) -> None:
+    for m in _LONG_TOKEN.finditer(text):
+        line_start = text.rfind("\n", 0, m.start()) + 1
+        if ";" in text[line_start : m.start()]:
+            continue  # inside a comment
+        line = text.count("\n", 0, m.start()) + 1
+        raise PDDLSyntaxError(
+            f"a name of {len(m.group()):,} characters; hrli's limit is {MAX_NAME_LENGTH}",
+            SourcePos(file, line, m.start() - line_start + 1),
+            source_line=_source_line(text, line),
+            hint="names are repeated on every edge and state of the templates file; "
+            "use a shorter name",
+        )
+
+
 def _parse(text: str, file: str, start: str) -> Any:
+    _check_token_lengths(text, file)
     lark, builder = _parser()
     with _LOCK:  # the embedded transformer carries the file name of this parse
         builder.file, builder.text = file, text
@@ -629,15 +655,9 @@ def parse_pddl(text: str, file: str = "<pddl>") -> list[Domain | Problem]:
 
 
 def _read(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8-sig", errors="strict") as handle:
-            return handle.read()
-    except UnicodeDecodeError as exc:
-        raise HrliError(
-            f"cannot read PDDL file '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from None
-    except OSError as exc:
-        raise HrliError(f"cannot read PDDL file '{path}': {exc.strerror or exc}") from None
+    from hrli.textfile import read_source
+
+    return read_source(path, "PDDL file", PDDLSyntaxError)
 
 
 def load_pddl(
@@ -661,6 +681,27 @@ def load_pddl(
             f"expected a domain and a problem file (one or two paths), got {len(paths)}"
         )
     texts = {path: _read(path) for path in dict.fromkeys(paths)}
+    try:
+        return _load(texts, strict, on_warning)
+    except RecursionError:
+        from hrli.textfile import nesting_error
+
+        # The deepest file is the one that was too deep to recurse through.
+        path = max(texts, key=lambda p: _depth(texts[p]))
+        raise nesting_error(texts[path], path, "PDDL", ";", PDDLSyntaxError) from None
+
+
+def _depth(text: str) -> int:
+    from hrli.textfile import deepest_nesting
+
+    return deepest_nesting(text, ";")[1]
+
+
+def _load(
+    texts: dict[str, str],
+    strict: bool,
+    on_warning: Callable[[PDDLWarning], None] | None,
+) -> tuple[Domain, Problem]:
     domains: list[tuple[Domain, str]] = []
     problems: list[tuple[Problem, str]] = []
     for path, text in texts.items():

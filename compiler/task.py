@@ -289,6 +289,13 @@ class _Builder(Transformer[Token, list[_Statement]]):
         if right.type == "INT":
             if isinstance(left, _PendingCount):
                 self._stray_comparison(left)
+            if len(str(right).lstrip("0")) > 18:
+                # A count is compared with at most the number of objects.
+                self._fail(
+                    f"the bound {_clip(str(right))} of a count is too large "
+                    "(at most 18 digits)",
+                    self._p(right),
+                )
             return _PendingCount(left, op_s, int(right), self._p(op))
         # `x = y` / `x != y`: both sides must be plain names (variables or objects).
         if not isinstance(left, TAtom) or left.args:
@@ -501,12 +508,16 @@ def parse_task(text: str, file: str, domain: Domain, problem: Problem) -> Task:
 
 def load_task(path: str, domain: Domain, problem: Problem) -> Task:
     """Read, parse and check the task file at ``path``."""
-    try:
-        with open(path, encoding="utf-8-sig") as handle:
-            text = handle.read()
-    except UnicodeDecodeError as exc:
-        raise TaskError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-    except OSError as exc:
-        raise TaskError(f"cannot read task file '{path}': {exc.strerror or exc}") from None
-    return parse_task(text, path, domain, problem)
+    from hrli.textfile import read_source
 
+    text = read_source(path, "task file", TaskError)
+    try:
+        return parse_task(text, path, domain, problem)
+    except RecursionError:
+        from hrli.textfile import nesting_error
+
+        raise nesting_error(text, path, "task", "#", TaskError) from None
+
+
+def _clip(text: str) -> str:
+    return text if len(text) <= 30 else f"{text[:20]}... ({len(text):,} digits)"

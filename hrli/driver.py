@@ -7,17 +7,17 @@ library entry point :func:`hrli.compile` is the same function.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hrli import progress as progress_display
-from hrli.errors import HrliError
+from hrli.errors import HrliError, SourceError, SourcePos
 
 
 class Timer:
@@ -150,27 +150,53 @@ def state_atoms(graph: Any) -> list[list[str]]:
 
 
 def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
-    """Tell PDDL files from the task file by content: PDDL starts with ``(``."""
+    """Tell PDDL files from the task file by content.
+
+    A PDDL file starts with ``(`` (after comments), or, if damaged, still
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword`` outside
+    comments; anything else is the task file.  Files are decoded as
+    their readers will decode them (:func:`hrli.textfile.read_source`), so a
+    domain with a byte-order mark is still PDDL, and a UTF-16, empty or
+    binary file is refused by name instead of being taken for the task.
+    """
+    from hrli.textfile import read_source
+
     pddl: list[str] = []
     task: str | None = None
     for p in paths:
-        try:
-            text = Path(p).read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-        if _first_token(text) == "(":
+        text = read_source(p, "input file")
+        content = _COMMENTS.sub("", text)
+        if not content.strip():
+            raise SourceError("the file holds nothing but comments", SourcePos(p, 1, 1))
+        if _first_token(text) == "(" or _DEFINE.search(content):
             pddl.append(p)
         elif task is None:
             task = p
         else:
-            raise HrliError(f"two task files given: {task} and {p}")
+            raise SourceError(
+                f"two task files given: {task} and this one",
+                SourcePos(p, 1, 1),
+                hint="a PDDL domain or problem starts with '(define'; if one of the two is "
+                "PDDL, its beginning is damaged",
+            )
     if not pddl:
         raise HrliError(
             "no PDDL file given (expected a domain and a problem, or one file with both)"
         )
     if len(pddl) > 2:
-        raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
+        raise SourceError(
+            f"too many PDDL files: {', '.join(pddl[:2])} and this one",
+            SourcePos(pddl[2], 1, 1),
+            hint="give a domain and a problem (or one file with both) and the task file; "
+            "a task file does not start with '('",
+        )
     return pddl, task
+
+
+# Forms only PDDL has: a task formula never opens a parenthesis with a
+# PDDL keyword.
+_COMMENTS = re.compile(r"[;#][^\n]*")  # PDDL's and the task language's
+_DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
 def _first_token(text: str) -> str:

@@ -16,6 +16,7 @@ import it.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -46,6 +47,54 @@ def byte_position(path: str, data: bytes, offset: int) -> tuple[SourcePos, str]:
 def utf8_message(data: bytes, exc: UnicodeDecodeError) -> str:
     """What is wrong with bytes that are not UTF-8, for an error message."""
     return f"not UTF-8 text: byte 0x{data[exc.start]:02x} ({exc.reason})"
+
+
+#: How deep JSON input may nest before hrli stops reading it (templates
+#: files and logs nest a handful of levels).
+MAX_JSON_DEPTH = 200
+
+_JSON_TOKENS = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
+
+
+def json_too_deep(text: str) -> tuple[int, int] | None:
+    """``(line, column)`` where ``text`` nests beyond :data:`MAX_JSON_DEPTH`, if it does.
+
+    Python's JSON parser recurses once per level, so a document of 100,000
+    nested brackets would exhaust the stack; readers call this first (it is
+    linear and allocates nothing per level).
+    """
+    if text.count("[") + text.count("{") <= MAX_JSON_DEPTH:
+        return None
+    depth = 0
+    for m in _JSON_TOKENS.finditer(text):
+        token = m.group()
+        if token in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                at = m.start()
+                return text.count("\n", 0, at) + 1, at - (text.rfind("\n", 0, at) + 1) + 1
+        elif token in "]}":
+            depth -= 1
+    return None
+
+
+def parse_json(text: str, path: str, error: type[HrliError] | None = None) -> object:
+    """``json.loads`` with user errors that name ``path``, line and column:
+    invalid JSON, and JSON nested deeper than :data:`MAX_JSON_DEPTH`."""
+    import json
+
+    cls = error or HrliError
+    deep = json_too_deep(text)
+    if deep is not None:
+        raise cls(
+            f"{path}:{deep[0]}:{deep[1]}: JSON nested more than {MAX_JSON_DEPTH} levels deep"
+        )
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise cls(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from None
+    except ValueError as exc:  # an integer of more than 4,300 digits
+        raise cls(f"{path}: not valid JSON for hrli: {exc}") from None
 
 
 class HrliError(Exception):
@@ -107,13 +156,13 @@ class SourceError(HrliError):
 
     def render(self) -> str:
         where = f"{self.pos}: " if self.pos is not None else ""
-        out = [f"{where}{self.kind}: {self.message}"]
+        out = [f"{where}{self.kind}: {_shorten_words(self.message)}"]
         if self.pos is not None and self.source_line is not None:
             text, caret = _excerpt(self.source_line.rstrip("\n").expandtabs(1), self.pos.column)
             out.append(f"  {text}")
             out.append("  " + " " * caret + "^")
         if self.hint:
-            out.append(f"  hint: {self.hint}")
+            out.append(f"  hint: {_shorten_words(self.hint)}")
         return "\n".join(out)
 
 
@@ -132,6 +181,14 @@ def _excerpt(text: str, column: int) -> tuple[str, int]:
     prefix = "..." if start else ""
     suffix = "..." if start + _EXCERPT < len(text) else ""
     return prefix + window + suffix, caret - start + len(prefix)
+
+
+_LONG_WORD = re.compile(r"\S{121,}")
+
+
+def _shorten_words(text: str) -> str:
+    """A message quoting a 100 KB name shows its start and its length only."""
+    return _LONG_WORD.sub(lambda m: f"{m.group()[:60]}...({len(m.group()):,} characters)", text)
 
 
 def _read_line(path: str, line: int) -> str | None:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import HrliError, TemplateFileError
+from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
 from hrli.fileio import read_regular
 
 FORMAT = "hrli-templates"
@@ -242,15 +241,11 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         except HrliError as exc:
             raise TemplateFileError(str(exc)) from None
         try:
-            doc = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-            ) from None
+            text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
-            ) from None
+            pos, _ = byte_position(path, data, exc.start)
+            raise TemplateFileError(f"{pos}: not UTF-8 text ({exc.reason})") from None
+        doc = parse_json(text, path, TemplateFileError)
         return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
 
@@ -275,16 +270,27 @@ class _Checker:
         # Fast path (``type(x) is int`` also rules out bools); the loop below
         # only runs to name the first offending entry.
         if null:
-            if all(type(x) is int or x is None for x in value):
+            if all((type(x) is int and _I64_MIN <= x <= _I64_MAX) or x is None for x in value):
                 return value
-        elif all(type(x) is int for x in value):
+        elif all(type(x) is int and _I64_MIN <= x <= _I64_MAX for x in value):
             return value
         for i, x in enumerate(value):
             if x is None and null:
                 continue
             if not isinstance(x, int) or isinstance(x, bool):
-                raise self.fail(f"`{ctx}{key}[{i}]` must be an integer, not {x!r}")
+                raise self.fail(f"`{ctx}{key}[{i}]` must be an integer, not {_short(x)}")
+            if not _I64_MIN <= x <= _I64_MAX:
+                raise self.fail(f"`{ctx}{key}[{i}]` is beyond the 64-bit integers: {_short(x)}")
         return value
+
+
+#: Every integer of a templates file is stored in int64 arrays.
+_I64_MIN, _I64_MAX = -(1 << 63), (1 << 63) - 1
+
+
+def _short(value: Any) -> str:
+    text = repr(value) if not isinstance(value, int) else str(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text):,} characters)"
 
 
 def _build(doc: Any, path: str | None) -> Templates:
