@@ -372,8 +372,14 @@ def write_array_file(
 
 
 def is_array_file(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` starts with :data:`ARRAY_MAGIC` (a regular file that can be read)."""
+    """Whether ``path`` starts with :data:`ARRAY_MAGIC` (a regular file that can be read).
+
+    Only a regular file is opened: opening a FIFO would block until a writer
+    comes, and a device is never a templates file (the reader then refuses it).
+    """
     try:
+        if not stat.S_ISREG(os.stat(os.fspath(path)).st_mode):
+            return False
         with open(os.fspath(path), "rb") as handle:
             return handle.read(len(ARRAY_MAGIC)) == ARRAY_MAGIC
     except OSError:
