@@ -81,6 +81,21 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="stop exploring after N states (default: 5,000,000)",
     )
     p.add_argument(
+        "--max-memory",
+        type=float,
+        metavar="GIB",
+        help="memory the explicit stages may use, checked against each stage's estimate "
+        "before it starts (default: the memory available now)",
+    )
+    p.add_argument(
+        "--max-ground",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="stop grounding a quantifier or schema that expands over more than N "
+        "assignments (default: 1,000,000; all of grounding: 20 N)",
+    )
+    p.add_argument(
         "--ltl-timeout",
         type=_positive_seconds,
         default=60.0,
@@ -113,6 +128,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``hrli`` argument parser: one subcommand per stage or use (compile, solve, verify, dump,
+    simulate, play, …).
+    """
     parser = _Parser(
         prog="hrli",
         description="hrli: PDDL + LTL task → parity game → permissive strategy "
@@ -450,6 +468,9 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    """``hrli compile``: run the pipeline and write the templates file (and
+    ``--pg``/``--hoa``/``--stats``).
+    """
     from hrli.driver import split_inputs
 
     stem = _name_stem(args.files)
@@ -469,9 +490,11 @@ def cmd_compile(args: argparse.Namespace) -> int:
         objective=args.objective,
         dead_end=args.dead_end,
         max_states=args.max_states,
+        max_ground=args.max_ground,
         ltl_timeout=args.ltl_timeout,
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
+        max_memory=args.max_memory,
     )
     if getattr(result, "backend", "explicit") == "symbolic":
         return _symbolic_summary(args, result, stem, task_path)
@@ -544,7 +567,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states
+        domain, problem, max_states=args.max_states, max_ground=args.max_ground
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -567,6 +590,7 @@ def _solver_argument(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``hrli solve``: solve a pgsolver or HOA game with a registered solver (``--solver``)."""
     from hrli.compiler.export import dumps, templates_document, write_atomic
     from hrli.solver.registry import SOLVERS
 
@@ -648,12 +672,14 @@ def _looks_like_hoa(path: str) -> bool:
 
 
 def cmd_dump(args: argparse.Namespace) -> int:
+    """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
     return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """``hrli verify``: check a templates file against Prop. 2 independently of the solver."""
     from hrli.runtime.symbolic_templates import is_symbolic_path
     from hrli.solver.verifier import main_verify
 
@@ -666,6 +692,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
     from hrli.runtime.simulate import main_simulate
 
     args.files = _inputs(args.files)
@@ -673,6 +700,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
@@ -686,6 +714,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
+    """``hrli ros``: run the ROS 2 node that serves the robot's template (extra ``ros``)."""
     from hrli.envs.ros import main_ros
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
@@ -716,6 +745,7 @@ def _inputs(files: Sequence[str]) -> list[str]:
 
 
 def cmd_examples(args: argparse.Namespace) -> int:
+    """``hrli examples``: list the bundled domains, or copy them into a folder to edit."""
     from hrli.domains import bundled, copy_examples
 
     if args.list:
@@ -744,6 +774,16 @@ def _seconds(text: str, *, zero: bool) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
+    return value
+
+
 def _positive_seconds(text: str) -> float:
     return _seconds(text, zero=False)
 
@@ -765,6 +805,7 @@ def _alphas(text: str) -> list[float]:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
+    """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
         from hrli.runtime.play import main_play
     except ImportError as exc:  # the optional web stack is missing
@@ -803,6 +844,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """``hrli replay``: recompute a session or simulation log and report any field that differs."""
     from hrli.runtime.replay import main_replay
 
     return int(
@@ -848,8 +890,9 @@ def _raise_terminated(signum: int, _frame: object) -> None:
 #: still recurses too far is reported as input nested too deeply (exit 2).
 COMMAND_STACK_BYTES = 256 << 20
 COMMAND_RECURSION_LIMIT = 30_000
-#: Commands that must run on the main thread (uvicorn installs signal handlers).
-_MAIN_THREAD_COMMANDS = ("play",)
+#: Commands that must run on the main thread (uvicorn installs signal handlers; the ROS
+#: node takes SIGINT itself, to stop cleanly).
+_MAIN_THREAD_COMMANDS = ("play", "ros")
 
 
 def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
@@ -924,6 +967,9 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 
 
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
+    """Parse ``argv`` with ``parser`` and run the chosen subcommand; user errors exit 2 without a
+    traceback.
+    """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
     previous_display = progress.configured()
