@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -29,6 +30,25 @@ if TYPE_CHECKING:
     from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` after an option's help, unless the help already says it.
+
+    Flags (default False) and options without a default (None) show nothing:
+    "default: None" would tell a reader nothing.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            "default" in text
+            or action.default in (None, False, argparse.SUPPRESS)
+            or not action.option_strings
+            or action.default == []
+        ):
+            return text
+        return text + " (default: %(default)s)"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -160,9 +180,11 @@ def build_parser() -> argparse.ArgumentParser:
         "pgsolver (max-even, owner 0 = robot, vertex 0 initial) or "
         "HOA (spot-state-player 1 = robot) format.",
     )
-    p.add_argument("game", metavar="GAME")
+    p.add_argument("game", metavar="GAME",
+                   help="a parity game in pgsolver or HOA format ('-': stdin)")
     p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
-    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto",
+                   help="the game's format (auto: HOA if it starts with 'HOA:')")
     _solver_argument(p)
     p.add_argument(
         "--output-format",
@@ -176,16 +198,23 @@ def build_parser() -> argparse.ArgumentParser:
         default="error",
         help="a vertex without successors: report it (error), or let its owner lose",
     )
-    p.add_argument("--no-timings", action="store_true")
+    p.add_argument("--no-timings", action="store_true",
+                   help="leave timings out of the JSON (byte-identical output across runs)")
     p.set_defaults(run=cmd_solve)
 
     p = sub.add_parser(
         "verify",
         help="check a templates JSON file independently of the solver",
-        description="Check guarantees (i)-(iii) of Prop. 2 on the game stored in "
-        "the file; print a lasso counterexample on failure.",
+        description="Check the guarantees of Prop. 2 on the game stored in the file, "
+        "sharing no code with the solver: ownership of every template constraint, the "
+        "cooperative region W, closure of W, (i) every winning play in W complies with the "
+        "assumption, (ii) every play in W that complies with both templates wins, (iii) every "
+        "vertex of the strategy's owner in W keeps an edge neither unsafe nor co-live, (iv) "
+        "every other vertex in W keeps an edge that is not unsafe, and the status fields "
+        "(docs/verifier.md). Prints a lasso counterexample on failure (exit 1).",
     )
-    p.add_argument("templates", metavar="JSON")
+    p.add_argument("templates", metavar="JSON",
+                   help="a templates file written by hrli compile or hrli solve ('-': stdin)")
     p.set_defaults(run=cmd_verify)
 
     p = sub.add_parser(
@@ -193,14 +222,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the pipeline up to one stage and print its artefact",
         description="Show counts and a readable sample of one stage's output.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, or a bundled name")
     p.add_argument(
-        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground"
+        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground",
+        help="the last stage to run"
     )
     p.add_argument("--sample", type=int, default=5, help="how many items of each kind to show")
     p.set_defaults(run=cmd_dump)
 
-    p = sub.add_parser("simulate", help="run one robot-human interaction and print its trace")
+    p = sub.add_parser(
+        "simulate",
+        help="run one robot-human interaction and print its trace",
+        description="Play one interaction of the adaptive robot (Π_r, feedback at threshold "
+        "α) with a simulated human who follows its own templates (its task compiled with roles "
+        "swapped) and heeds feedback with probability --comply; print every move, the "
+        "feedback given and a summary (docs/runtime.md). Takes PDDL domain, problem and task "
+        "(or a bundled name), or one or two compiled templates files (the robot's, then the "
+        "human's).",
+    )
     _compile_arguments_simulate(p)
     p.set_defaults(run=cmd_simulate)
 
@@ -222,8 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="JSON",
         help="the human's own templates (objective human), for its progress panel",
     )
-    p.add_argument("--port", type=int, default=8765)
-    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8765, help="the page's TCP port")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (0.0.0.0: every interface)")
     p.add_argument(
         "--allow-host",
         action="append",
@@ -234,10 +275,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
-    p.add_argument("--participant", metavar="ID")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
+    p.add_argument("--participant", metavar="ID", help="a participant id written into the logs")
+    p.add_argument("--seed", type=int, default=0, help="seed of the robot's choices")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α (changeable on the page)")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS",
+                   help="pause before the robot's move, so a person can follow it")
     p.set_defaults(run=cmd_play)
 
     p = sub.add_parser(
@@ -394,7 +437,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_examples)
     for command in sub.choices.values():
         _display_arguments(command)
+    _help_with_defaults(parser)
     return parser
+
+
+def _help_with_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every (sub)command's help shows the defaults (:class:`_Help`)."""
+    parser.formatter_class = _Help
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for command in action.choices.values():
+                _help_with_defaults(command)
 
 
 def _display_arguments(p: argparse.ArgumentParser) -> None:
@@ -412,17 +465,28 @@ def _display_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", metavar="FILE")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--comply", type=float, default=1.0)
-    p.add_argument("--max-moves", type=int, default=200)
-    p.add_argument("--non-adaptive", action="store_true")
-    p.add_argument("--no-feedback", action="store_true")
-    p.add_argument("--log", metavar="JSONL")
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--progress", type=float, help="robot's bias towards its live-group edges")
-    p.add_argument("--human-progress", type=float, help="human's bias towards its live groups")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, a bundled name, or templates "
+                   "files (robot's, then human's)")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α: the robot asks for compliance once the human's "
+                   "violation frequency exceeds it")
+    p.add_argument("--seed", type=int, default=0, help="seed of robot's and human's choices")
+    p.add_argument("--comply", type=float, default=1.0,
+                   help="probability the simulated human heeds feedback")
+    p.add_argument("--max-moves", type=int, default=200,
+                   help="stop after this many moves (robot's and human's together)")
+    p.add_argument("--non-adaptive", action="store_true",
+                   help="the robot follows one fixed strategy drawn from Π_r")
+    p.add_argument("--no-feedback", action="store_true", help="the robot never gives feedback")
+    p.add_argument("--log", metavar="JSONL",
+                   help="write the per-move event log here (for hrli replay)")
+    p.add_argument("--window", type=int,
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--progress", type=float,
+                   help="robot's bias towards its live-group edges (default: 0, uniform)")
+    p.add_argument("--human-progress", type=float,
+                   help="human's bias towards its live groups (default: 0, uniform)")
 
 
 # ---------------------------------------------------------------------------
@@ -972,6 +1036,11 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    try:
+        _read_stdin_arguments(args)
+    except HrliError as exc:
+        print(f"hrli: {exc}", file=sys.stderr)
+        return getattr(exc, "exit_code", EXIT_USAGE)
     previous_display = progress.configured()
     progress.configure(
         False if getattr(args, "quiet", False) else (True if args.show_progress else None)
@@ -1021,6 +1090,62 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
+
+
+#: The arguments of each command that name a file to read, where '-' means standard input.
+STDIN_ARGUMENTS = {
+    "compile": ("files",), "dump": ("files",), "simulate": ("files",),
+    "play": ("files", "templates", "human_templates"), "verify": ("templates",),
+    "solve": ("game",), "replay": ("log", "templates", "human_templates"),
+}
+
+
+def _read_stdin_arguments(args: argparse.Namespace) -> None:
+    """Replace a '-' input by a file holding standard input, read once.
+
+    The stages read paths (some twice: the task's format is sniffed first), so
+    standard input is copied to a private temporary file, removed at exit; an
+    error message names that file (``…/hrli-stdin-…/stdin.ltl:3:7``).  Only
+    one input can come from standard input.
+    """
+    names = STDIN_ARGUMENTS.get(getattr(args, "command", ""), ())
+    taken = False
+    for name in names:
+        value = getattr(args, name, None)
+        values = value if isinstance(value, list) else [value]
+        if "-" not in values:
+            continue
+        if taken or values.count("-") > 1:
+            raise HrliError("standard input ('-') can stand for one input file only")
+        taken = True
+        path = _stdin_copy()
+        replaced = [path if v == "-" else v for v in values]
+        setattr(args, name, replaced if isinstance(value, list) else replaced[0])
+
+
+def _stdin_copy() -> str:
+    import atexit
+    import shutil
+    import tempfile
+
+    data = sys.stdin.buffer.read()
+    head = data.lstrip()[:16]
+    if head.startswith(b"{") or head.startswith(b"HRLI"):
+        suffix = ".json"
+    elif head.startswith(b"HOA:"):
+        suffix = ".hoa"
+    elif head.startswith(b"parity") or head[:1].isdigit():
+        suffix = ".pg"
+    elif head.startswith((b"(", b";")):
+        suffix = ".pddl"
+    else:
+        suffix = ".ltl"
+    directory = tempfile.mkdtemp(prefix="hrli-stdin-")
+    atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    path = os.path.join(directory, "stdin" + suffix)
+    with open(path, "wb") as handle:
+        handle.write(data)
+    return path
 
 
 def _first_line(exc: BaseException) -> str:

@@ -52,7 +52,7 @@ def add_parsers(sub: Any) -> None:
     r.add_argument("--moves", type=int, default=500, help="hrli moves, robot and human (500)")
     r.add_argument("--soups", type=int, help="stop after this many soups")
     r.add_argument("--alpha", type=float, default=0.05, help="feedback threshold α (0.05)")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=int, default=0, help="seed of the robot's and human's choices")
     r.add_argument(
         "--human",
         choices=("template", "uniform"),

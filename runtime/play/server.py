@@ -161,8 +161,8 @@ def main_play(
         from hrli.runtime.play.app import create_app, default_hosts, server_url
     except ImportError as exc:
         raise HrliError(
-            f"hrli play needs starlette and uvicorn ({exc.name} is missing): "
-            "pip install starlette uvicorn"
+            f"hrli play needs the 'play' extra ({exc.name} is missing): "
+            "pip install 'hrli[play]'"
         ) from None
     if not 0 < port < 65536:
         raise HrliError(f"--port must be in 1..65535, not {port}")
