@@ -84,7 +84,10 @@ class CompileOptions:
     (BDDs, a :class:`hrli.symbolic_result.SymbolicCompileResult`;
     ``variable_order`` is its BDD order heuristic) or ``"auto"`` (symbolic
     when the explicit engine's memory estimate exceeds the memory available;
-    docs/symbolic.md).
+    docs/symbolic.md); ``max_ground`` bounds the ground actions; ``max_memory``
+    (GiB, default the memory available now) is what the explicit stages'
+    estimates (:mod:`hrli.compiler.budget`) are checked against before each
+    starts.
     """
 
     dead_end: str = "wait"
@@ -95,6 +98,8 @@ class CompileOptions:
     on_warning: Callable[[Any], None] | None = None
     backend: str = "explicit"
     variable_order: str = "object"
+    max_ground: int | None = None
+    max_memory: float | None = None
 
     def __post_init__(self) -> None:
         from hrli.symbolic_result import check_backend
@@ -251,6 +256,7 @@ class Compilation:
         self.timers = {o: Timer(show) for o in OBJECTIVES}
         self._shared = Timer(show)  # parse and ground: counted in both objectives' timings
         self._backend: str | None = None  # "auto" resolved (ground stage)
+        self._memory: int | None = None
         self._symbolic_domain: Any = None
         self._parsed: Parsed | None = None
         self._names: tuple[str, ...] = ()
@@ -354,6 +360,12 @@ class Compilation:
             raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
         return task
 
+    def memory(self) -> int:
+        """Bytes the explicit stages may use (``max_memory``, else what is available now)."""
+        if self._memory is None:
+            self._memory = memory_limit(self.options.max_memory)
+        return self._memory
+
     # ---------------------------------------------------------------- ground
     def ground(self) -> StateGraph:
         """Stage ``ground``: the reachable two-player state graph (classical without a task)."""
@@ -367,14 +379,15 @@ class Compilation:
 
                 graph = explore_classical(
                     parsed.domain, parsed.problem, max_states=opts.max_states,
-                    progress=opts.progress,
+                    max_ground=opts.max_ground, progress=opts.progress,
                 )
             else:
                 from hrli.compiler.ground import build_state_graph
 
-                graph = build_state_graph(
-                    parsed.domain, parsed.problem, parsed.task, dead_end=opts.dead_end,
-                    max_states=opts.max_states, progress=opts.progress,
+                graph = _ground_within(
+                    build_state_graph, self.memory(), parsed.domain, parsed.problem,
+                    parsed.task, dead_end=opts.dead_end, max_states=opts.max_states,
+                    progress=opts.progress, max_ground=opts.max_ground,
                     propositions=self._propositions,
                 )
         self._graph = graph
@@ -400,8 +413,11 @@ class Compilation:
         if objective not in self._products:
             graph = self.ground()
             automaton = self.automaton(objective)
+            from hrli.compiler import budget
             from hrli.compiler.product import build_product
 
+            budget.check("product" if automaton.n_states == 1 else "product-copy",
+                         graph.n_states, graph.n_edges, self.memory())
             with self.timers[objective].stage("product"):
                 product = build_product(graph, automaton, graph.lose)
                 game = product.game
@@ -418,8 +434,10 @@ class Compilation:
         """Stage ``solve``: the cooperative and zero-sum regions and the template pair (Prop. 2)."""
         if objective not in self._solutions:
             _, game = self.product(objective)
+            from hrli.compiler import budget
             from hrli.solver.templates import synthesize
 
+            budget.check("solve", game.n, game.m, self.memory())
             with self.timers[objective].stage("solve"):
                 self._solutions[objective] = synthesize(game)
         return self._solutions[objective]
@@ -697,8 +715,8 @@ def binary_domain(graph: Any, product: Any) -> Any:
         state_atoms=packed,
         state_owner=np.asarray(graph.owner),
         state_label=label,
-        vertex_state=product.state,
-        vertex_automaton_state=product.automaton_state,
+        vertex_state=None if product.identity else product.state,
+        vertex_automaton_state=None if product.identity else product.automaton_state,
         actions=tuple(graph.actions),
         edge_action=edge_action,
     )
@@ -881,6 +899,37 @@ def compile_up(
         ) from None
     return compile_text(domain_text, problem_text, task, objective=objective, names=names,
                         **options)
+
+
+# ------------------------------------------------------------------ the memory budget
+def memory_limit(max_memory: float | None) -> int:
+    """Bytes the explicit stages may use: ``max_memory`` GiB, else what is available now."""
+    if max_memory is not None:
+        if max_memory <= 0:
+            raise HrliError("--max-memory must be a positive number of GiB")
+        return int(max_memory * 2**30)
+    from hrli.symbolic_result import available_memory
+
+    return available_memory()
+
+
+def _ground_within(build: Callable[..., Any], available: int, *args: Any, max_states: int,
+                   **kwargs: Any) -> Any:
+    """Ground with the state limit lowered to what the later stages can hold."""
+    from hrli.compiler import budget
+    from hrli.errors import LimitExceeded
+
+    cap = budget.state_limit(max_states, available)
+    try:
+        return build(*args, max_states=cap, **kwargs)
+    except LimitExceeded as exc:
+        if cap >= max_states:
+            raise
+        raise LimitExceeded(
+            f"stopped exploring at {cap:,} states: the later stages would not fit in the "
+            f"{available / 2**30:.2f} GiB available (about {budget.per_state():,.0f} bytes "
+            f"per state); raise --max-memory, or free memory ({exc})"
+        ) from None
 
 
 # ------------------------------------------------------------------ the symbolic backend

@@ -130,7 +130,7 @@ def main_play(
         from hrli.runtime.play.app import create_app, default_hosts, server_url
     except ImportError as exc:
         raise HrliError(
-            f"hrli play needs starlette and uvicorn ({exc.name} is missing): "
+            f"hrli play needs the 'play' extra ({exc.name} is missing): "
             "pip install 'hrli[play]'"
         ) from None
     check_play_address(host, port)
