@@ -231,7 +231,7 @@ def _play_page(templates: Path) -> str:
         from starlette.testclient import TestClient
     from hrli.runtime.play import build_session, create_app
 
-    session = build_session(None, None, None, templates_json=str(templates), robot_delay=0.0)
+    session = build_session(templates_json=str(templates), robot_delay=0.0)
     app = create_app(session, title="overcooked", allowed_hosts=["testserver"])
     return TestClient(app).get("/").text
 

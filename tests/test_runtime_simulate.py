@@ -227,8 +227,8 @@ def test_experiment_writes_csv_and_figures(tmp_path: Path) -> None:
     assert res2.files["runs"].read_bytes() == res.files["runs"].read_bytes()
 
 
-def test_experiment_needs_compiled_files(tmp_path: Path) -> None:
-    with pytest.raises(HrliError, match="no compiled templates"):
+def test_experiment_needs_files_or_a_compiler(tmp_path: Path) -> None:
+    with pytest.raises(HrliError, match="no compiled files"):
         main_experiment("overcooked", tmp_path, log=open(tmp_path / "l", "w"))  # noqa: SIM115
     with pytest.raises(HrliError, match="unknown experiment"):
         main_experiment("chess", tmp_path)
