@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hrli-installed
 
-.PHONY: demo test test-corpus lint bench clean browser docs
+.PHONY: demo test test-corpus test-readme lint bench clean browser docs
 
 # The ROS wheels pull in lark-parser 0.12 (for message generation, which works with
 # lark 1.x too); it installs into the same `lark` package as lark 1.x, overwrites it
@@ -29,6 +29,11 @@ test: $(STAMP) browser
 
 # The corpus tests on every pair of tests/data/pddl, not only the subsets of
 # `make test` (tests/data/README.md); about ten minutes on two cores.
+# The README's long commands too (a full experiment, the play server, the
+# simulator and ROS extras): tests/test_readme_commands.py.
+test-readme: $(STAMP)
+	HRLI_README_ALL=1 $(BIN)/python -m pytest -q tests/test_readme_commands.py
+
 test-corpus: $(STAMP)
 	HRLI_FULL_CORPUS=1 $(BIN)/python -m pytest -q tests/test_pddl_corpus.py \
 	    tests/test_pddl_roundtrip.py tests/test_ground_corpus.py
