@@ -249,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip", "lasso"),
+        choices=("every-skip", "repeat-skip", "lasso", "progress"),
         help="when skipping a live group counts as a violation (docs/runtime.md)",
     )
     p.add_argument(

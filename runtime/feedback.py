@@ -46,6 +46,15 @@ group *and* loses the parity objective, so the human is blamed only for
 behaviour that, continued, defeats the robot's task.  A group is active, for
 the requests the robot makes, from a visit of ``C`` until it is discharged.
 
+With ``live_rule="progress"`` (docs/runtime.md, "The progress rule") groups are
+active and discharged as under ``lasso``; the *rank* of a vertex for a group is
+its cooperative distance (moves inside the cooperative region, either
+player's) to the vertices of even priority above ``c``.  A human move from a
+source of an active group by an edge outside ``H`` is blamed iff the group was
+skipped before since it was last discharged, and the lowest rank the play has
+reached since then is no lower than it was at that earlier skip: between two
+skips the play must get closer to the group's target.
+
 *Frequency.*  The fraction of violating moves among the last ``window``
 human moves (all human moves so far while fewer have been made);
 ``window=None`` uses all human moves since the start (the cumulative rate).
@@ -114,7 +123,7 @@ NO_FEEDBACK = Feedback()
 #: human move that leaves a source of an active group by another edge; "repeat-skip" blames
 #: such a move only at a source already skipped since the group was last served (the run came
 #: back to the same source without progress), a reading closer to the infinitary semantics.
-LIVE_RULES = ("every-skip", "repeat-skip", "lasso")
+LIVE_RULES = ("every-skip", "repeat-skip", "lasso", "progress")
 
 
 def request_sentence(names: list[str]) -> str:
@@ -174,7 +183,8 @@ class FeedbackMonitor:
         self._thresholds: tuple[int, ...] = ()
         self._last_above: dict[int, int] = {}
         self._last_skip: dict[tuple[int, int], int] = {}
-        if live_rule == "lasso":
+        self._distance: dict[int, list[float]] = {}
+        if live_rule in ("lasso", "progress"):
             top = [
                 int(templates.priority[members].max()) if members.any() else -1
                 for members in templates.condition_sets
@@ -182,6 +192,15 @@ class FeedbackMonitor:
             self._group_priority = [top[g.condition] for g in self.tpl.live_groups]
             self._thresholds = tuple(sorted(set(self._group_priority)))
             self._last_above = {c: -1 for c in self._thresholds}
+        # "progress": per group, the lowest rank reached since its last reset (and which
+        # reset that was), and the lowest rank at its last skip.
+        self._best: list[float] = []
+        self._best_since: list[int] = []
+        self._skip_best: dict[int, tuple[int, float]] = {}
+        if live_rule == "progress":
+            self._distance = {c: _distances(templates, c) for c in self._thresholds}
+            self._best = [float("inf")] * len(self.tpl.live_groups)
+            self._best_since = [-3] * len(self.tpl.live_groups)
         self._visit(templates.initial if start is None else start)
 
     # ----------------------------------------------------------- state
@@ -200,7 +219,7 @@ class FeedbackMonitor:
     def _reset(self, group: int) -> int:
         """When the group's obligation was last met: served, or (lasso) discharged."""
         served = self._last_served[group]
-        if self.live_rule != "lasso":
+        if self.live_rule not in ("lasso", "progress"):
             return served
         return max(served, self._last_above[self._group_priority[group]])
 
@@ -218,6 +237,27 @@ class FeedbackMonitor:
                     if c >= p:
                         break
                     self._last_above[c] = self._clock
+        if self._distance:
+            self._track_rank(v)
+
+    def _stalled(self, group: int) -> bool:
+        """The progress rule: skipped before since the last reset, and no lower rank since."""
+        if not self.active(group):
+            return False
+        earlier = self._skip_best.get(group)
+        if earlier is None or earlier[0] != self._reset(group):
+            return False
+        return self._best[group] >= earlier[1]
+
+    def _track_rank(self, v: int) -> None:
+        for gi, c in enumerate(self._group_priority):
+            if not self.active(gi):
+                continue
+            reset = self._reset(gi)
+            if self._best_since[gi] != reset:
+                self._best[gi] = float("inf")
+                self._best_since[gi] = reset
+            self._best[gi] = min(self._best[gi], self._distance[c][v])
 
     def _closes_losing_lasso(self, group: int, edge: int) -> bool:
         """The lasso rule: ``edge`` skipped the group before, C visited since, no reset since."""
@@ -275,6 +315,8 @@ class FeedbackMonitor:
                 continue
             if rule == "lasso":
                 blamed = self._closes_losing_lasso(gi, edge)
+            elif rule == "progress":
+                blamed = self._stalled(gi)
             else:
                 blamed = self.active(gi) and (
                     rule == "every-skip" or v in self._skipped.get(gi, ())
@@ -307,6 +349,10 @@ class FeedbackMonitor:
             for gi in self.tpl.groups_at.get(v, ()):
                 if self.active(gi) and edge not in self.tpl.live_groups[gi].edge_set:
                     self._skipped.setdefault(gi, set()).add(v)
+        if int(t.owner[v]) == HUMAN and self.live_rule == "progress":
+            for gi in self.tpl.groups_at.get(v, ()):
+                if self.active(gi) and edge not in self.tpl.live_groups[gi].edge_set:
+                    self._skip_best[gi] = (self._reset(gi), self._best[gi])
         if int(t.owner[v]) == HUMAN and self.live_rule == "lasso":
             for gi in self.tpl.groups_at.get(v, ()):
                 if edge not in self.tpl.live_groups[gi].edge_set:
@@ -318,3 +364,35 @@ class FeedbackMonitor:
         self._clock += 2
         self._visit(int(t.target[edge]))
         return found
+
+
+def _distances(t: Templates, c: int) -> list[float]:
+    """Cooperative distance of every vertex to the vertices of even priority above ``c``.
+
+    Breadth-first search backwards over the edges between vertices of the
+    cooperative region (either player's: both cooperate there); vertices that
+    cannot reach the target inside the region are at distance infinity.
+    """
+    n = t.n_vertices
+    inf = float("inf")
+    dist = [inf] * n
+    coop = t.cooperative
+    pri = t.priority
+    preds: list[list[int]] = [[] for _ in range(n)]
+    for a, b in zip(t.source.tolist(), t.target.tolist(), strict=True):
+        if coop[a] and coop[b]:
+            preds[b].append(a)
+    frontier = [v for v in range(n) if coop[v] and pri[v] % 2 == 0 and pri[v] > c]
+    for v in frontier:
+        dist[v] = 0.0
+    level = 0.0
+    while frontier:
+        level += 1.0
+        nxt: list[int] = []
+        for v in frontier:
+            for u in preds[v]:
+                if dist[u] == inf:
+                    dist[u] = level
+                    nxt.append(u)
+        frontier = nxt
+    return dist

@@ -234,3 +234,63 @@ def test_lasso_rule_requests_only_while_undischarged() -> None:
     step = tr.step("(reset)")  # back at state 0, a condition vertex: active again
     m.record(step.edge)
     assert tr.vertex == v0 and m.active(0)
+
+
+def test_progress_rule_accepts_another_path_and_blames_stalls() -> None:
+    # Ranks (cooperative distance to the goal): state 0 → 1, detoured → 1, stalled → 2.
+    t = load_templates(G.detour_doc())
+    m = FeedbackMonitor(t, alpha=0.0, live_rule="progress")
+    assert m._distance == {1: [1.0, 0.0, 1.0, 2.0]}
+    assert _detour_play("progress", ["(detour)"] * 6) == [False] * 6
+    # A second skip with no rank below the first skip's in between is blamed.
+    assert _detour_play("progress", ["(stall)"] * 4) == [False, True, True, True]
+    assert _detour_play("progress", ["(stall)", "(serve)", "(stall)", "(stall)"]) == [
+        False, False, False, True]
+    # The detour right after a stall is the second skip without progress (the goal it
+    # reaches shows only after the robot's move); the goal then discharges the group.
+    assert _detour_play("progress", ["(stall)", "(detour)", "(stall)", "(stall)"]) == [
+        False, True, False, True]
+
+
+def test_progress_rule_counts_getting_closer_as_progress() -> None:
+    # Two sources of one group H = {take1, take2}.  Ranks (cooperative distance to
+    # the goal): goal 0, s2 1, the robot states m1/m2 2, s1 3, the wait states 2 more
+    # than their source.  The human side-steps at s1 (a skip, by another path to s2),
+    # then waits at s2 twice.
+    states: list[G.State] = [
+        ([], "human", 0),  # 0 s1
+        (["(at s2)"], "human", 0),  # 1 s2
+        (["(m1)"], "robot", 0),  # 2
+        (["(m2)"], "robot", 0),  # 3
+        (["(goal)"], "robot", 1),  # 4
+        (["(w1)"], "robot", 0),  # 5
+        (["(w2)"], "robot", 0),  # 6
+    ]
+    edges = [(0, 2, "(take1)"), (0, 3, "(side1)"), (0, 5, "(wait1)"),
+             (1, 4, "(take2)"), (1, 6, "(wait2)"),
+             (2, 1, "(fwd)"), (3, 1, "(fwd)"), (4, 0, "(down)"), (5, 0, "(back)"),
+             (6, 1, "(back)")]
+    doc = G.product_doc(propositions=["goal"], states=states, edges=edges,
+                        automaton=G.BUCHI_GOAL)
+    pri = doc["vertices"]["priority"]
+    doc["condition_sets"] = [[v for v in range(len(pri)) if pri[v] == 1]]
+    doc["templates"]["human"]["live_groups"] = [
+        {"condition": 0, "edges": sorted([G.edge(doc, 0, "(take1)"), G.edge(doc, 1, "(take2)")])}]
+    t = load_templates(doc)
+
+    def run(rule: str) -> list[bool]:
+        m = FeedbackMonitor(t, alpha=0.0, live_rule=rule)
+        tr = Tracker(t)
+        blamed = []
+        for action in ["(side1)", "(wait2)", "(wait2)"]:
+            step = tr.step(action)
+            blamed.append(any(v.kind == "live_group" for v in m.record(step.edge)))
+            (e,) = t.out_edges(tr.vertex)  # the robot's only move
+            m.record(int(e))
+            tr.step_edge(int(e))
+        return blamed
+
+    # The side-step got the play from rank 3 to rank 1: the first wait is not blamed;
+    # the second wait follows a skip with no lower rank since.
+    assert run("progress") == [False, False, True]
+    assert run("every-skip") == [True, True, True]
