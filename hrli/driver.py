@@ -1,4 +1,4 @@
-"""The pipeline, as one function that reads like it (STYLE.md §1).
+"""The pipeline, as one function that reads like it (docs/architecture.md §8).
 
 parse → ground → automaton → product → solve → export, each stage in a timed
 block.  The CLI only parses arguments and calls :func:`compile_files`; the
@@ -7,29 +7,39 @@ library entry point :func:`hrli.compile` is the same function.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hrli import progress as progress_display
 from hrli.errors import HrliError
 
 
 class Timer:
     """Wall-clock seconds per named stage, in the order the stages ran."""
 
-    def __init__(self) -> None:
+    def __init__(self, show: bool | None = None) -> None:
         self.seconds: dict[str, float] = {}
+        self.show = show
 
     @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
+    def stage(self, name: str, *, display: bool = True) -> Iterator[None]:
+        """Time the block; show its name on stderr while it runs (hrli.progress).
+
+        ``display=False`` for a stage that draws its own progress (grounding).
+        """
         start = time.perf_counter()
         try:
-            yield
+            if display:
+                with progress_display.stage(name, show=self.show):
+                    yield
+            else:
+                yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
 
@@ -140,15 +150,22 @@ def state_atoms(graph: Any) -> list[list[str]]:
 
 
 def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
-    """Tell PDDL files from the task file by content: PDDL starts with ``(``."""
+    """Tell PDDL files from the task file by content.
+
+    A PDDL file starts with ``(`` (after comments), or, if damaged, still
+    holds ``(define``, ``(domain``, ``(problem`` or ``(:keyword`` outside
+    comments; anything else is the task file.  Files are decoded as
+    their readers will decode them (:func:`hrli.textfile.read_source`), so a
+    domain with a byte-order mark is still PDDL, and a UTF-16, empty or
+    binary file is refused by name instead of being taken for the task.
+    """
+    from hrli.textfile import read_source
+
     pddl: list[str] = []
     task: str | None = None
     for p in paths:
-        try:
-            text = Path(p).read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise HrliError(f"cannot read {p}: {exc.strerror}") from None
-        if _first_token(text) == "(":
+        text = read_source(p, "input file")
+        if _first_token(text) == "(" or _DEFINE.search(_COMMENTS.sub("", text)):
             pddl.append(p)
         elif task is None:
             task = p
@@ -161,6 +178,12 @@ def split_inputs(paths: tuple[str, ...]) -> tuple[list[str], str | None]:
     if len(pddl) > 2:
         raise HrliError(f"too many PDDL files: {', '.join(pddl)}")
     return pddl, task
+
+
+# Forms only PDDL has: a task formula never opens a parenthesis with a
+# PDDL keyword.
+_COMMENTS = re.compile(r"[;#][^\n]*")  # PDDL's and the task language's
+_DEFINE = re.compile(r"\(\s*(?:define|domain|problem)\b|\(\s*:[a-z]", re.IGNORECASE)
 
 
 def _first_token(text: str) -> str:
@@ -179,14 +202,20 @@ def compile_files(
     ltl_timeout: float = 60.0,
     progress: bool | None = None,
     on_warning: Callable[[Any], None] | None = None,
-) -> CompileResult:
+    backend: str = "explicit",
+    variable_order: str = "object",
+) -> Any:
     """Compile PDDL + task files into the template pair.
 
     ``paths`` are the domain and problem files (or one file with both) and
     the task file, in any order.  ``objective="human"`` compiles the human's
     formula with roles swapped (the simulated human's own templates).
     ``on_warning`` receives PDDL warnings (sloppy but readable input); by
-    default they go through Python's :mod:`warnings`.
+    default they go through Python's :mod:`warnings`.  ``backend`` is
+    ``"explicit"`` (a :class:`CompileResult`), ``"symbolic"`` (BDDs, a
+    :class:`hrli.symbolic_result.SymbolicCompileResult`; ``variable_order``
+    is its BDD order heuristic) or ``"auto"`` (symbolic when the explicit
+    engine's memory estimate exceeds the memory available; docs/symbolic.md).
     """
     from hrli.compiler.automaton import Translator, check_timeout
     from hrli.compiler.ground import build_state_graph
@@ -200,7 +229,10 @@ def compile_files(
     pddl_paths, task_path = split_inputs(paths)
     if task_path is None:
         raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-    timer = Timer()
+    from hrli.symbolic_result import check_backend
+
+    check_backend(backend)
+    timer = Timer(progress)
     check_timeout(ltl_timeout)
     # Spot starts in its own process now, so its start-up overlaps parsing;
     # leaving the block kills it on every path (errors, Ctrl-C, SIGTERM).
@@ -214,12 +246,28 @@ def compile_files(
         names = tuple(name for name, _ in propositions(task))
         with timer.stage("automaton"):
             pending = translator.submit(formula, names, ltl_timeout)
-        with timer.stage("ground"):
-            graph = build_state_graph(
-                domain, problem, task, dead_end=dead_end, max_states=max_states, progress=progress
-            )
-        with timer.stage("automaton"):
-            automaton = pending.result()
+        source = {"kind": "pddl", "files": list(paths), "task": task_path}
+        symbolic_domain = None
+        if backend == "auto":
+            with timer.stage("ground"):
+                fits, symbolic_domain = explicit_fits(domain, problem, task, dead_end)
+            backend = "explicit" if fits else "symbolic"
+        if backend == "symbolic":
+            with timer.stage("automaton"):
+                automaton = pending.result()
+        else:
+            with timer.stage("ground", display=False):
+                graph = build_state_graph(
+                    domain, problem, task, dead_end=dead_end, max_states=max_states,
+                    progress=progress,
+                )
+            with timer.stage("automaton"):
+                automaton = pending.result()
+    if backend == "symbolic":
+        return compile_symbolic(
+            domain, problem, task, automaton, objective=objective, dead_end=dead_end,
+            source=source, timer=timer, order=variable_order, symbolic_domain=symbolic_domain,
+        )
     with timer.stage("product"):
         product = build_product(graph, automaton, getattr(graph, "lose", None))
         game = product.game
@@ -236,7 +284,6 @@ def compile_files(
             )
     with timer.stage("solve"):
         pair = synthesize(game)
-    source = {"kind": "pddl", "files": list(paths), "task": task_path}
     return CompileResult(
         domain,
         problem,
@@ -250,3 +297,57 @@ def compile_files(
         source,
         timer.seconds,
     )
+
+
+def compile_symbolic(
+    domain: Any,
+    problem: Any,
+    task: Any,
+    automaton: Any,
+    *,
+    objective: str,
+    dead_end: str,
+    source: dict[str, Any],
+    timer: Any,
+    order: str = "object",
+    symbolic_domain: Any = None,
+) -> Any:
+    """The symbolic stages after parsing (the automaton already translated)."""
+    from hrli.compiler.symbolic_ground import (
+        build_symbolic_domain,
+        check_dead_ends,
+        reachable_states,
+    )
+    from hrli.compiler.symbolic_product import build_symbolic_product
+    from hrli.solver.symbolic import synthesize
+
+    with timer.stage("ground"):
+        sd = symbolic_domain
+        if sd is None:
+            sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end, order=order)
+        if dead_end == "error":
+            check_dead_ends(sd, reachable_states(sd))
+    with timer.stage("product"):
+        product = build_symbolic_product(sd, automaton, objective)
+    with timer.stage("solve"):
+        pair = synthesize(product.game)
+    from hrli.symbolic_result import SymbolicCompileResult
+
+    return SymbolicCompileResult(
+        domain, problem, task, sd, automaton, product, pair, objective, source, timer.seconds
+    )
+
+
+def explicit_fits(domain: Any, problem: Any, task: Any, dead_end: str) -> tuple[bool, Any]:
+    """Whether the explicit engine's estimated memory fits what is available.
+
+    Returns the verdict and the symbolic domain built for the count (reused
+    if the symbolic backend runs).
+    """
+    from hrli.compiler.symbolic_ground import build_symbolic_domain, reachable_states
+    from hrli.symbolic_result import EXPLICIT_BYTES_PER_STATE, available_memory
+
+    sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end)
+    b = sd.bdd
+    states = b.count(reachable_states(sd), b.cube(sd.variables))
+    return states * EXPLICIT_BYTES_PER_STATE <= available_memory(), sd

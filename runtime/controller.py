@@ -36,15 +36,26 @@ from hrli.runtime.robot import Robot
 from hrli.runtime.templates import HUMAN, PLAYERS, ROBOT, Templates, action_words, load_templates
 from hrli.runtime.tracker import ActionNotAvailable, Tracker
 
-__all__ = ["Controller", "Move", "NotYourTurn", "TurnFeedback", "Violation", "load"]
+__all__ = [
+    "Controller", "Move", "NotYourTurn", "TurnFeedback", "Violation", "accepting_priority", "load",
+]
 
 
 def load(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templates:
     """Read and validate a templates file (docs/format.md): a path or a parsed JSON object.
 
     The same as :func:`hrli.runtime.templates.load_templates`; raises
-    :class:`hrli.errors.TemplateFileError` naming the offending key.
+    :class:`hrli.errors.TemplateFileError` naming the offending key.  A
+    symbolic templates file (``hrli compile --backend symbolic``,
+    docs/symbolic.md) gives a lazily enumerated view of its game.
     """
+    if isinstance(source, (str, os.PathLike)):
+        from hrli.runtime.symbolic_templates import is_symbolic_path, load_symbolic_templates
+
+        if is_symbolic_path(source):
+            from hrli.runtime.symbolic_view import SymbolicView
+
+            return SymbolicView(load_symbolic_templates(source))
     return load_templates(source)
 
 
@@ -197,7 +208,7 @@ class Controller:
         self.adaptive = adaptive
         self.progress = progress
         self._alpha = alpha
-        self._top = _accepting_priority(t)
+        self._top = accepting_priority(t)
         self._sinks = _automaton_sinks(t)
         self._start()
 
@@ -217,6 +228,17 @@ class Controller:
         if seed is not None:
             self.seed = seed
         self._start()
+
+    def reseed(self, seed: int | str) -> None:
+        """Seed the robot's choices anew and go on from the current vertex.
+
+        Unlike :meth:`reset`, the play, its history and the monitor stay: only
+        the robot's future choices change (a runtime parameter such as the ROS
+        node's ``seed``).  The robot after ``reseed(s)`` chooses as a fresh
+        robot seeded with ``s`` would from here.
+        """
+        self.seed = seed
+        self._robot = Robot(self.templates, seed, adaptive=self.adaptive, progress=self.progress)
 
     # ------------------------------------------------------------------ state
     @property
@@ -505,8 +527,12 @@ class Controller:
         return move
 
 
-def _accepting_priority(t: Templates) -> int | None:
-    """The priority of a goal visit: the automaton's largest priority, if even."""
+def accepting_priority(t: Templates) -> int | None:
+    """The priority of a goal visit: the automaton's largest priority, if even, else None.
+
+    A vertex of this priority is what :attr:`Controller.accepting` reports; the
+    PettingZoo bridge rewards visits to it in either player's file.
+    """
     top = t.max_automaton_priority
     if top is None:
         top = int(t.priority.max()) if t.n_vertices else 0

@@ -10,7 +10,7 @@ mapped to positions once, here, so the rest of the runtime works on
 positions):
 
 * out-edges per vertex (CSR: ``offsets``/``out``), the action of each edge;
-* the vertex of a product pair ``(state, automaton_state)`` (DESIGN.md §4);
+* the vertex of a product pair ``(state, automaton_state)`` (docs/architecture.md §5);
 * the automaton transition table ``(q, valuation) -> (q2, priority)`` and the
   projection of a state's label onto the automaton's propositions, so that a
   runtime can advance the automaton itself (format page, "Automaton
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import HrliError, TemplateFileError
+from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
 from hrli.fileio import read_regular
 
 FORMAT = "hrli-templates"
@@ -78,7 +77,7 @@ class PlayerTemplate:
     groups_of_edge: Mapping[int, tuple[int, ...]]
 
     def allowed(self, edge: int) -> bool:
-        """Neither unsafe nor co-live: the edges DESIGN.md §6 lets a player pick."""
+        """Neither unsafe nor co-live: the edges docs/architecture.md §7 lets a player pick."""
         return not (self.unsafe[edge] or self.co_live[edge])
 
 
@@ -242,15 +241,11 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         except HrliError as exc:
             raise TemplateFileError(str(exc)) from None
         try:
-            doc = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
-            ) from None
+            text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise TemplateFileError(
-                f"{path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
-            ) from None
+            pos, _ = byte_position(path, data, exc.start)
+            raise TemplateFileError(f"{pos}: not UTF-8 text ({exc.reason})") from None
+        doc = parse_json(text, path, TemplateFileError)
         return dataclasses.replace(_build(doc, path), digest=hashlib.sha256(data).hexdigest())
     return _build(doc, path)
 

@@ -1,4 +1,4 @@
-"""The Overcooked-AI domain model (``domains/overcooked/``; issue 5, paper Section V).
+"""The Overcooked-AI domain model (``domains/overcooked/``; paper Section V).
 
 Oracles, none of them hrli's own output:
 
@@ -9,7 +9,7 @@ Oracles, none of them hrli's own output:
 * the expected counts are derived by hand in :func:`expected_counts` from the
   layout and two invariants of the kitchen (see the README of the domain);
   the turn-based count of cramped_room, 79,380, is also the count that
-  DESIGN.md §7 reports for the authors' model with one shared counter;
+  docs/architecture.md §9 reports for the authors' model with one shared counter;
 * the layout is checked against Overcooked-AI's ``cramped_room.layout`` grid,
   copied below.
 
@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import OVERCOOKED
 
 up = pytest.importorskip("unified_planning")
 from unified_planning.io import PDDLReader  # noqa: E402
@@ -40,7 +41,7 @@ from unified_planning.shortcuts import (  # noqa: E402
 
 get_environment().credits_stream = None
 
-DIR = Path(__file__).resolve().parents[1] / "domains" / "overcooked"
+DIR = OVERCOOKED
 DOMAIN = DIR / "domain.pddl"
 FULL = DIR / "problem.pddl"
 SMALL = DIR / "problem-small.pddl"
@@ -510,7 +511,7 @@ def test_small_variant_state_counts() -> None:
 
 def test_cramped_room_state_counts() -> None:
     want = expected_counts(floor_cells=6, counter=True)
-    # DESIGN.md §7: the authors' cramped_room model with one shared counter
+    # docs/architecture.md §9: the authors' cramped_room model with one shared counter
     assert want["turn_based"] == 79_380
     ex = classical(FULL)
     assert len(ex.states) == want["classical"] == 42_120
@@ -547,13 +548,10 @@ def test_every_soup_is_deliverable_by_both_and_only_traps_are_stuck(
 
 
 # --------------------------------------------------------------------------
-# hrli's own front end and grounder, when they are there
+# hrli's own front end and grounder
 
 
 def _hrli() -> Any:
-    pytest.importorskip("hrli.compiler.ground")
-    pytest.importorskip("hrli.compiler.pddl")
-    pytest.importorskip("hrli.compiler.task")
     from hrli.compiler import ground as g
     from hrli.compiler import pddl, task
 

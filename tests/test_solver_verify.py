@@ -9,21 +9,18 @@ check can fail: dropping a live group or a co-live edge is caught.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+import verifier_builder as builder
+from conftest import CORNER
 
+from hrli.solver import verifier, verify_load
 from hrli.solver.game import ParityGame, Template, TemplatePair
 from hrli.solver.pgsolver import read_pgsolver
 from hrli.solver.registry import SOLVERS
 
-verifier = pytest.importorskip("hrli.solver.verifier")
-verify_load = pytest.importorskip("hrli.solver.verify_load")
-builder = pytest.importorskip("verifier_builder")
-
-CORNER = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "games" / "corner"
 TEMPLATE_SOLVERS = sorted(k for k, info in SOLVERS.items() if info.kind == "templates")
 
 
@@ -87,8 +84,6 @@ def test_random_templates_verify(solver: str) -> None:
                                   "spaces.pg", "startline.pg", "noheader.pg"])
 def test_corner_templates_verify(name: str) -> None:
     path = CORNER / name
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     game = read_pgsolver(path)
     pair = SOLVERS["cosmo"].factory().solve(game).templates
     assert pair is not None
@@ -124,8 +119,6 @@ def test_dropping_a_co_live_edge_is_caught() -> None:
     # self-loop 2 -> 2 (priority 1) must be co-live: without it the human may
     # stay at 2 for ever, a losing play that complies with both templates.
     path = CORNER / "oddmax.pg"
-    if not path.exists():
-        pytest.skip(f"corner input {path} not found")
     game = read_pgsolver(path)
     pair = SOLVERS["cosmo"].factory().solve(game).templates
     assert pair is not None
