@@ -265,7 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--live-rule",
         choices=("every-skip", "repeat-skip", "lasso", "progress"),
-        help="when skipping a live group counts as a violation (docs/runtime.md)",
+        help="when skipping a live group counts as a violation (docs/runtime.md; "
+        "default: every-skip, the paper's reading)",
     )
     p.add_argument(
         "--domains",

@@ -197,30 +197,32 @@ def overcooked_claims(rows: Sequence[Mapping[str, str]]) -> list[Verdict]:
 def gridworld_claims(rows: Sequence[Mapping[str, str]]) -> list[Verdict]:
     """Example 5: the robot adapts to the human's diagonal and asks only when blocked.
 
-    Read as: the adaptive robot reaches its goal at least as often as without
-    feedback (interval of the difference not below zero is approximated by the
-    adaptive lower end ≥ the baseline's mean) at every α, and the tunable
-    feedback is rare: below 10 % of human turns (mean) at every α ≥ 0.05.
+    Two verdicts per scenario: *adapts* — the adaptive robot reaches its goal
+    more often than without feedback at every α (the lower end of its interval
+    above the baseline's mean); *asks rarely* — the feedback beyond unsafe
+    warnings stays below 10 % of human turns (mean) at every α ≥ 0.05.
     """
     c = cells(rows)
     base = cells(rows, variant="no-feedback")
-    scen = sorted({s for s, _ in c})
     out: list[Verdict] = []
-    for name in scen:
+    for name in sorted({s for s, _ in c}):
         cell = _scenario(c, name)
         baseline = [m for (s, _), m in base.items() if s == name]
         base_goal = baseline[0]["robot_goal_frequency"].mean if baseline else 0.0
         weakest = min(cell, key=lambda am: am[1]["robot_goal_frequency"].low)
         late = [(a, m) for a, m in cell if a >= 0.05 - 1e-9] or cell
         loudest = max(late, key=lambda am: am[1]["tunable_feedback_frequency"].mean)
-        ok = (weakest[1]["robot_goal_frequency"].low >= base_goal
-              and loudest[1]["tunable_feedback_frequency"].mean < 10)
         out.append(Verdict(
-            f"{name}: adapts, asks only when blocked",
-            ok,
+            f"{name}: adapts (robot goal above no feedback)",
+            weakest[1]["robot_goal_frequency"].low > base_goal,
             f"robot goal ≥ {weakest[1]['robot_goal_frequency']} % of moves (α={weakest[0]:g})"
-            f" vs {base_goal:.1f} % without feedback; feedback ≤ "
-            f"{loudest[1]['tunable_feedback_frequency']} % of human turns at α ≥ 0.05",
+            f" vs {base_goal:.1f} % without feedback",
+        ))
+        out.append(Verdict(
+            f"{name}: asks rarely (feedback < 10 %)",
+            loudest[1]["tunable_feedback_frequency"].mean < 10,
+            f"feedback ≤ {loudest[1]['tunable_feedback_frequency']} % of human turns at "
+            f"α ≥ 0.05 (α={loudest[0]:g})",
         ))
     return out
 
@@ -243,3 +245,31 @@ def claims_table(results: Mapping[str, Sequence[Verdict]]) -> str:
             )
         lines.append(f"| {rule} | " + " | ".join(cols) + " |")
     return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m hrli.runtime.claims KIND RULE=runs.csv ...``: print the claims table.
+
+    ``KIND`` is ``overcooked`` or ``gridworld``; each ``RULE=PATH`` names the
+    ``runs.csv`` of one experiment run with that violation rule.
+    """
+    import sys
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) < 2 or args[0] not in ("overcooked", "gridworld") or not all(
+        "=" in a for a in args[1:]
+    ):
+        print("usage: python -m hrli.runtime.claims overcooked|gridworld RULE=runs.csv ...",
+              file=sys.stderr)
+        return 2
+    check = overcooked_claims if args[0] == "overcooked" else gridworld_claims
+    results = {}
+    for item in args[1:]:
+        rule, path = item.split("=", 1)
+        results[rule] = check(read_runs(path))
+    sys.stdout.write(claims_table(results))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

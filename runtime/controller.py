@@ -31,7 +31,13 @@ from dataclasses import dataclass, field
 from typing import Any, overload
 
 from hrli.errors import suggest
-from hrli.runtime.feedback import NO_FEEDBACK, Feedback, FeedbackMonitor, Violation
+from hrli.runtime.feedback import (
+    DEFAULT_LIVE_RULE,
+    NO_FEEDBACK,
+    Feedback,
+    FeedbackMonitor,
+    Violation,
+)
 from hrli.runtime.robot import Robot
 from hrli.runtime.templates import HUMAN, PLAYERS, ROBOT, Templates, action_words, load_templates
 from hrli.runtime.tracker import ActionNotAvailable, Tracker
@@ -183,7 +189,7 @@ class Controller:
         alpha: float = 0.05,
         seed: int | str | None = None,
         window: int | None = 100,
-        live_rule: str = "every-skip",
+        live_rule: str = DEFAULT_LIVE_RULE,
         feedback: bool = True,
         adaptive: bool = True,
         progress: float = 0.0,

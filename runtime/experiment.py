@@ -39,6 +39,7 @@ from typing import IO, Any
 
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
+from hrli.runtime.feedback import DEFAULT_LIVE_RULE
 from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
     CompileFn,
@@ -143,7 +144,7 @@ class Job:
     stride: int
     progress: float = 0.0
     human_progress: float = 0.0
-    live_rule: str = "every-skip"
+    live_rule: str = DEFAULT_LIVE_RULE
 
 
 @dataclass
@@ -452,7 +453,7 @@ def main_experiment(
     stride: int = 5,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    live_rule: str = "every-skip",
+    live_rule: str = DEFAULT_LIVE_RULE,
     figures: bool = True,
     root: str | os.PathLike[str] | None = None,
     table: Mapping[str, Sequence[Scenario]] | None = None,

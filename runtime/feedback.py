@@ -119,11 +119,15 @@ class Feedback:
 
 NO_FEEDBACK = Feedback()
 
-#: How a skipped live group counts (docs/runtime.md): "every-skip" (the default) blames every
+#: How a skipped live group counts (docs/runtime.md): "every-skip" blames every
 #: human move that leaves a source of an active group by another edge; "repeat-skip" blames
 #: such a move only at a source already skipped since the group was last served (the run came
-#: back to the same source without progress), a reading closer to the infinitary semantics.
+#: back to the same source without progress); "lasso" and "progress" are derived from the
+#: template semantics (module docstring).
 LIVE_RULES = ("every-skip", "repeat-skip", "lasso", "progress")
+#: The default: the paper's own reading ("takes co-live actions or avoids actions from a
+#: live-group", Section IV-C); docs/experiments.md compares the four with numbers.
+DEFAULT_LIVE_RULE = "every-skip"
 
 
 def request_sentence(names: list[str]) -> str:
@@ -150,7 +154,7 @@ class FeedbackMonitor:
         window: int | None = 100,
         enabled: bool = True,
         start: int | None = None,
-        live_rule: str = "every-skip",
+        live_rule: str = DEFAULT_LIVE_RULE,
     ) -> None:
         if live_rule not in LIVE_RULES:
             raise ValueError(f"live_rule must be one of {', '.join(LIVE_RULES)}, not {live_rule!r}")

@@ -27,6 +27,7 @@ from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
 from hrli.runtime.controller import Controller
 from hrli.runtime.events import EventWriter, StepEvent
+from hrli.runtime.feedback import DEFAULT_LIVE_RULE
 from hrli.runtime.human import SimulatedHuman
 from hrli.runtime.readings import ACCEPTING, GoalSpec, SoupSpec
 from hrli.runtime.templates import Templates, action_words, load_templates
@@ -213,7 +214,7 @@ def simulate(
     human_goal: GoalSpec = ACCEPTING,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    live_rule: str = "every-skip",
+    live_rule: str = DEFAULT_LIVE_RULE,
 ) -> RunResult:
     """Run one interaction of at most ``max_moves`` moves (robot and human moves).
 

@@ -76,15 +76,29 @@ def test_gridworld_claim_against_the_baseline(tmp_path: Path) -> None:
 
     rows = [grid("adaptive", a, 0.30 + j / 100, 0.05) for a in ("0", "0.05") for j in (-1, 0, 1)]
     rows += [grid("no-feedback", "", 0.2, 0.0) for _ in range(3)]
-    (verdict,) = gridworld_claims(_write(tmp_path, rows))
-    assert verdict.holds, verdict.evidence
+    adapts, rarely = gridworld_claims(_write(tmp_path, rows))
+    assert adapts.holds and rarely.holds, (adapts.evidence, rarely.evidence)
     rows = [grid("adaptive", a, 0.10, 0.30) for a in ("0", "0.05") for _ in range(3)]
     rows += [grid("no-feedback", "", 0.2, 0.0) for _ in range(3)]
-    (verdict,) = gridworld_claims(_write(tmp_path, rows))
-    assert not verdict.holds
+    adapts, rarely = gridworld_claims(_write(tmp_path, rows))
+    assert not adapts.holds and not rarely.holds
 
 
 def test_not_a_runs_table(tmp_path: Path) -> None:
     (tmp_path / "x.csv").write_text("a,b\n1,2\n")
     with pytest.raises(HrliError, match="not a runs.csv"):
         read_runs(tmp_path / "x.csv")
+
+
+def test_the_documented_tables_follow_from_the_stored_runs() -> None:
+    # docs/experiments.md shows the claims tables; recompute them from the runs kept
+    # beside the docs, so the page cannot drift from its data.
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    page = (docs / "experiments.md").read_text(encoding="utf-8")
+    rules = ("every-skip", "repeat-skip", "lasso", "progress")
+    for kind, stem in (("overcooked", "rules-overcooked-p0.9"), ("gridworld", "rules-gridworld")):
+        check = overcooked_claims if kind == "overcooked" else gridworld_claims
+        table = claims_table(
+            {r: check(read_runs(docs / "experiments" / f"{stem}-{r}-runs.csv")) for r in rules}
+        )
+        assert table in page, f"the {kind} claims table in docs/experiments.md is stale"
