@@ -1,4 +1,8 @@
-"""The robot in Overcooked-AI's simulator (hrli.envs.overcooked), cramped room and a new layout."""
+"""The robot in Overcooked-AI's simulator (hrli.envs.overcooked), cramped room and a new layout.
+
+The bridge needs the extra hrli[overcooked]; the dev extra (make test) installs it, so these
+tests run wherever the suite runs, and fail rather than skip without it.
+"""
 
 from __future__ import annotations
 
@@ -11,12 +15,7 @@ import pytest
 import hrli
 from hrli.cli import main
 from hrli.domains import overcooked_ai as oa
-from hrli.errors import HrliError
-
-pytest.importorskip("overcooked_ai_py", reason="the bridge needs hrli[overcooked] (make test "
-                    "installs it)")
-
-from hrli.envs.overcooked import (  # noqa: E402
+from hrli.envs.overcooked import (
     OvercookedBridge,
     ScriptedHuman,
     StateMismatch,
@@ -25,6 +24,7 @@ from hrli.envs.overcooked import (  # noqa: E402
     abstract_state,
     render,
 )
+from hrli.errors import HrliError
 
 ROOT = Path(__file__).resolve().parents[1]
 GALLEY = ROOT / "tests" / "data" / "overcooked" / "galley.layout"
@@ -167,3 +167,29 @@ def test_cli_run_draws_a_picture(tmp_path: Path, capsys: pytest.CaptureFixture[s
     text = capsys.readouterr().out
     assert "moves 60" in text and "mismatches 0" in text
     assert out.stat().st_size > 0
+
+
+def test_two_bridges_keep_their_own_cooking_times(
+    cramped: dict[str, Any], galley: tuple[oa.Layout, dict[str, Any]]
+) -> None:
+    """Overcooked-AI's recipe settings are class-wide; each bridge restores its own per tick."""
+    layout, files = galley
+    first = _bridge(files, layout, seed=2)  # cook_time 5
+    second = _bridge(cramped, oa.bundled_layout("cramped_room"))  # the default, 20 ticks
+    del second
+    run = first.run(300)
+    assert all(len(r.ticks) <= 2 + 5 for r in run.moves if r.action.startswith("(plate-soup"))
+
+
+def test_experiment_in_the_simulator(tmp_path: Path) -> None:
+    out = tmp_path / "exp"
+    assert main(["experiment", "overcooked", "--layout", "forced_coordination", "--out", str(out),
+                 "--runs", "1", "--alphas", "0", "--max-moves", "60", "--workers", "1",
+                 "--scenarios", "identical", "--progress", "0.9",
+                 "--human-progress", "0.9"]) == 0
+    import csv
+
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    assert sorted(r["variant"] for r in rows) == ["adaptive", "no-feedback", "non-adaptive"]
+    assert all(r["scenario"] == "identical" and int(r["moves"]) <= 60 for r in rows)
+    assert (out / "summary.csv").exists() and (out / "fig_overcooked_identical.png").exists()
