@@ -82,6 +82,7 @@ def _abstraction_options(p: argparse.ArgumentParser) -> None:
 
 
 def model_of(args: argparse.Namespace) -> oa.Model:
+    """The symbolic kitchen model of the layout the arguments name."""
     layout = oa.layout_from(args.layout)
     return oa.model(layout, counters=args.counters, pots=args.pots, budget=args.budget)
 
@@ -103,6 +104,9 @@ def layout_files(args: argparse.Namespace, workdir: str) -> tuple[oa.Model, Path
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    """``hrli overcooked generate``: write the PDDL domain, problem and Table I task files of a
+    layout.
+    """
     m = model_of(args)
     dest = Path(args.out or m.layout.name)
     written = oa.write_domain(m, dest)
@@ -119,6 +123,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def task_path(directory: Path, task: str) -> Path:
+    """The task file for ``task``: a Table I scenario name in ``directory``, or a path."""
     if task in oa.SCENARIOS:
         return directory / f"task-{task}.ltl"
     if os.path.exists(task):
@@ -141,6 +146,7 @@ def compile_templates(directory: Path, task: Path, objective: str) -> Any:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``hrli overcooked run``: play a layout's game through the Overcooked-AI bridge."""
     from hrli.envs.overcooked import OvercookedBridge, TemplateHuman, UniformHuman, render
     from hrli.runtime.controller import Controller
 
@@ -168,8 +174,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     soups = ", ".join(f"{d.cook} {d.onions} onion{'s' if d.onions != 1 else ''}"
                       for d in run.deliveries) or "none"
     print(f"{m.layout.name}, {task.name}: {stats['states']:,} states, compiled in {compiled:.1f} s")
-    print(f"moves {len(run.moves)}, simulator ticks {run.ticks}, state checks {run.checks}, "
-          f"mismatches {run.mismatches}")
+    # a difference at any tick raises StateMismatch, so a run that returns matched throughout
+    print(f"moves {len(run.moves)}, simulator ticks {run.ticks}, "
+          f"{run.checks} states read back, every one equal to hrli's")
     print(f"soups {len(run.deliveries)} ({soups}); reward {run.reward:g}; "
           f"feedback at {sum(1 for r in run.moves if r.feedback)} of "
           f"{sum(1 for r in run.moves if r.player == 'human')} human turns; {played:.1f} s")
