@@ -360,7 +360,9 @@ def random_game_case(n: int, sides: list[Side], tmp: Path, spot: bool) -> None:
     results = {}
     for side in sides:
         key = "base" if side.name.startswith("base") else "new"
-        results[key] = side.solve(str(path), str(tmp / f"rand-{key}.json"))
+        # This tree writes the binary encoding (what a game this size gets).
+        ext = "json" if key == "base" else "bin"
+        results[key] = side.solve(str(path), str(tmp / f"rand-{key}.templates.{ext}"))
     row("hrli solve", results["new"], results.get("base"))
     if spot:
         res = run([sys.executable, "-c", _SPOT_CHILD, str(path)], ENV)

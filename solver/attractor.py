@@ -34,6 +34,10 @@ import numpy as np
 
 from hrli.solver.game import HUMAN, ROBOT, BoolArray, IntArray, ParityGame
 
+#: Below this many edges the graph kernels stay in numpy (and Python for
+#: SCCs): importing SciPy costs 0.2-1 s, more than solving such a game.
+SMALL_EDGES = 1 << 20
+
 
 class Arena:
     """The game graph with forward and reverse CSR arrays, built once.
@@ -68,20 +72,7 @@ class Arena:
         self.offsets = np.asarray(game.offsets, dtype=np.int64)
         self.targets = np.asarray(game.targets, dtype=index)
         self.source = np.repeat(np.arange(self.n, dtype=index), np.diff(self.offsets))
-        # The reverse CSR is the transpose: SciPy's compressed-column
-        # conversion is a counting sort in C, O(n + m) and stable (sources
-        # ascending within each target), where an argsort is O(m log m).
-        from scipy.sparse import csr_matrix
-
-        forward = csr_matrix(
-            (np.ones(self.m, dtype=np.int8), self.targets, self.offsets.astype(index)),
-            shape=(self.n, self.n),
-        )
-        reverse = forward.tocsc()
-        del forward
-        self.in_offsets = reverse.indptr.astype(np.int64)
-        self.in_sources = reverse.indices.astype(index, copy=False)
-        del reverse
+        self.in_offsets, self.in_sources = _reverse(self, index)
         self.is_robot = self.owner == ROBOT
         self.is_human = self.owner == HUMAN
         self._stamp = np.zeros(self.n, dtype=np.int64)
@@ -116,6 +107,27 @@ class Arena:
     def out_edge_ids(self, vertices: IntArray) -> IntArray:
         """Ids of all out-edges of ``vertices``, grouped by vertex, ascending."""
         return ranges(self.offsets, vertices)
+
+
+def _reverse(arena: Arena, index: Any) -> tuple[IntArray, IntArray]:
+    """The reverse CSR ``(in_offsets, in_sources)``: sources ascending within each target."""
+    if arena.m < SMALL_EDGES:
+        # Small games: a stable argsort, without importing SciPy (whose
+        # import alone costs more than solving a game this size).
+        in_offsets = np.zeros(arena.n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(arena.targets, minlength=arena.n), out=in_offsets[1:])
+        return in_offsets, arena.source[np.argsort(arena.targets, kind="stable")]
+    # The transpose: SciPy's compressed-column conversion is a counting sort
+    # in C, O(n + m) and stable, where an argsort is O(m log m).
+    from scipy.sparse import csr_matrix
+
+    forward = csr_matrix(
+        (np.ones(arena.m, dtype=np.int8), arena.targets, arena.offsets.astype(index)),
+        shape=(arena.n, arena.n),
+    )
+    reverse = forward.tocsc()
+    del forward
+    return reverse.indptr.astype(np.int64), reverse.indices.astype(index, copy=False)
 
 
 def ranges(offsets: IntArray, vertices: IntArray) -> IntArray:

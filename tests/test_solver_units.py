@@ -98,7 +98,7 @@ def _partition(comp: np.ndarray) -> set[frozenset[int]]:
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_hybrid_scc_equals_tarjan(seed: int) -> None:
+def test_hybrid_scc_equals_tarjan(seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(seed)
     n = 9000
     # Sparse: many small SCCs and a big one, plus trivial vertices.
@@ -107,9 +107,13 @@ def test_hybrid_scc_equals_tarjan(seed: int) -> None:
     g = ParityGame.from_edges(np.zeros(n), np.zeros(n), src, rng.integers(0, n, size=len(src)))
     a = Arena(g)
     mask = rng.random(n) < 0.9
-    fast, _ = strongly_connected_components(a.offsets, a.targets, mask, a.in_offsets, a.in_sources)
     plain, _ = _tarjan(a.offsets, a.targets, mask)
+    fast, _ = strongly_connected_components(a.offsets, a.targets, mask, a.in_offsets, a.in_sources)
     assert _partition(fast) == _partition(plain)
+    # The same through SciPy, which runs on large games only.
+    monkeypatch.setattr("hrli.solver.scc.SMALL_EDGES", 0)
+    compiled, _ = strongly_connected_components(a.offsets, a.targets, mask)
+    assert _partition(compiled) == _partition(plain)
 
 
 def test_zielonka_by_hand() -> None:
@@ -299,8 +303,9 @@ def test_pgsolver_comments_and_several_statements_per_line() -> None:
     assert g.n == 2 and g.m == 4
 
 
-def test_scc_with_parallel_edges_equals_tarjan() -> None:
+def test_scc_with_parallel_edges_equals_tarjan(monkeypatch: pytest.MonkeyPatch) -> None:
     """Parallel edges (two actions between the same states) must not confuse the SCC routine."""
+    monkeypatch.setattr("hrli.solver.scc.SMALL_EDGES", 0)  # the SciPy path
     rng = np.random.default_rng(7)
     n = 300
     src = np.repeat(np.arange(n), 3)
@@ -356,3 +361,17 @@ def test_canonical_pgsolver_reader_equals_the_general_one(seed: int) -> None:
     assert np.array_equal(np.sort(swapped.ids), np.arange(n))
     spaced = parse_pgsolver(variants[0])
     assert np.array_equal(spaced.targets, game.targets)
+
+
+def test_reverse_csr_through_scipy_equals_the_argsort(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The large-game transpose gives the small-game reverse arrays exactly."""
+    rng = np.random.default_rng(3)
+    n = 2000
+    degree = rng.integers(1, 4, size=n)
+    g = ParityGame.from_edges(np.zeros(n), np.zeros(n), np.repeat(np.arange(n), degree),
+                              rng.integers(0, n, size=int(degree.sum())))
+    small = Arena(g)
+    monkeypatch.setattr("hrli.solver.attractor.SMALL_EDGES", 0)
+    large = Arena(g)
+    assert np.array_equal(small.in_offsets, large.in_offsets)
+    assert np.array_equal(small.in_sources, large.in_sources)
