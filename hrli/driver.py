@@ -470,10 +470,12 @@ def explicit_fits(domain: Any, problem: Any, task: Any, dead_end: str) -> tuple[
     Returns the verdict and the symbolic domain built for the count (reused
     if the symbolic backend runs).
     """
+    from hrli.compiler import budget
     from hrli.compiler.symbolic_ground import build_symbolic_domain, reachable_states
-    from hrli.symbolic_result import EXPLICIT_BYTES_PER_STATE, available_memory
+    from hrli.symbolic_result import available_memory
 
     sd = build_symbolic_domain(domain, problem, task, dead_end=dead_end)
     b = sd.bdd
     states = b.count(reachable_states(sd), b.cube(sd.variables))
-    return states * EXPLICIT_BYTES_PER_STATE <= available_memory(), sd
+    # The explicit stages' measured budget (hrli.compiler.budget), per state.
+    return states * budget.per_state() <= available_memory(), sd
