@@ -52,6 +52,8 @@ from gridworld import write_gridworld  # noqa: E402
 BASELINE = "ae13297"
 
 # A user's installation has its .pyc files.
+GNU_TIME = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+
 ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONDONTWRITEBYTECODE", "PYTHONPATH")}
 
 STAGES = ("parse", "automaton", "ground", "product", "solve", "export")
@@ -137,8 +139,13 @@ def run(cmd: Sequence[str], env: dict[str, str], cwd: str | None = None,
 
         resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
 
+    # The peak comes from GNU time when present: wait4's ru_maxrss starts from
+    # the parent's resident size at fork, which this script's own arrays inflate.
+    handle, peak_file = tempfile.mkstemp(suffix=".rss")
+    os.close(handle)
+    timed = [GNU_TIME, "-f", "%M", "-o", peak_file, *cmd] if GNU_TIME else list(cmd)
     proc = subprocess.Popen(
-        list(cmd), stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=cwd, text=True,
+        timed, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=cwd, text=True,
         preexec_fn=cap if memory else None,
     )
     # communicate() reaps the child itself; wait4 first, reading the pipes in a thread.
@@ -160,9 +167,16 @@ def run(cmd: Sequence[str], env: dict[str, str], cwd: str | None = None,
     for t in threads:
         t.join()
     proc.returncode = os.waitstatus_to_exitcode(status)
+    peak_kb = float(usage.ru_maxrss)
+    try:
+        text = Path(peak_file).read_text().split()
+        if text and text[-1].isdigit():
+            peak_kb = float(text[-1])
+    finally:
+        os.unlink(peak_file)
     return {
         "wall": wall,
-        "peak_mb": usage.ru_maxrss / 1024,
+        "peak_mb": peak_kb / 1024,
         "code": proc.returncode,
         "stdout": out.get("stdout", ""),
         "stderr": out.get("stderr", ""),
