@@ -68,8 +68,8 @@ class PlayerTemplate:
     """A template (unsafe, co-live, live groups) indexed for O(1) queries."""
 
     player: str
-    unsafe: BoolArray
-    co_live: BoolArray
+    unsafe: Sequence[bool] | BoolArray
+    co_live: Sequence[bool] | BoolArray
     live_groups: tuple[LiveGroup, ...]
     #: vertex position -> indices (into ``live_groups``) of groups it is a source of
     groups_at: Mapping[int, tuple[int, ...]]
@@ -97,7 +97,7 @@ class Templates:
     vertex_name: Sequence[str | None]
     initial: int
     # edges (ids = positions)
-    source: IntArray
+    source: Sequence[int] | IntArray
     target: IntArray
     action: Sequence[str | None]
     offsets: IntArray
@@ -704,6 +704,48 @@ class _Ints(Sequence[int]):
         return iter(self.values.tolist())
 
 
+class _EdgeSources(Sequence[int]):
+    """``source[e]`` of edges grouped by source, found in the offsets (no array per edge)."""
+
+    def __init__(self, offsets: IntArray, m: int) -> None:
+        self.offsets = offsets
+        self.m = m
+
+    def __len__(self) -> int:
+        return self.m
+
+    def __getitem__(self, e: Any) -> Any:
+        found = np.searchsorted(self.offsets, e, side="right") - 1
+        return int(found) if np.ndim(found) == 0 else found
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        degree: Any = np.diff(np.asarray(self.offsets, dtype=np.int64))
+        return np.repeat(np.arange(len(degree), dtype=dtype or np.int64), degree)
+
+
+class _Bits(Sequence[bool]):
+    """A packed edge mask (bit ``e % 8`` of byte ``e // 8``), read one bit at a time."""
+
+    def __init__(self, packed: npt.NDArray[np.uint8], count: int) -> None:
+        self.packed = packed
+        self.size = count
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __getitem__(self, e: Any) -> Any:
+        if not isinstance(e, (int, np.integer)):
+            return np.asarray(self)[e]
+        if not -self.size <= e < self.size:
+            raise IndexError(e)
+        e = int(e) % self.size
+        return bool((int(self.packed[e >> 3]) >> (e & 7)) & 1)
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        bits = np.unpackbits(self.packed, count=self.size, bitorder="little").view(np.bool_)
+        return bits if dtype is None else bits.astype(dtype)
+
+
 class _AtomRows(Sequence[tuple[str, ...]]):
     """The sorted true atoms of each state, decoded from the packed bit matrix."""
 
@@ -892,7 +934,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
         return a
 
     def bounded(name: str, a: Any, limit: int) -> None:
-        if len(a) and (int(a.min()) < 0 or int(a.max()) >= limit):
+        # One pass over the column (an unsigned one cannot be negative).
+        if len(a) and ((a.dtype.kind == "i" and int(a.min()) < 0) or int(a.max()) >= limit):
             bad = int(np.flatnonzero((a < 0) | (a >= limit))[0])
             raise ck.fail(f"`{name}[{bad}]` = {int(a[bad])} is out of range (0 … {limit - 1})")
 
@@ -917,13 +960,13 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
             f"vertex {int(ids[v])} has no out-edge (every game in the file must be total)"
         )
     bounded("edges.target", target, n)
-    if n and len(np.unique(ids)) != n:
+    if "vertices.id" in arrays and n and len(np.unique(ids)) != n:
         raise ck.fail("`vertices.id` has duplicate ids")
     init = header.get("initial_vertex")
     hits = np.flatnonzero(ids == init) if isinstance(init, int) else np.zeros(0, np.int64)
     if len(hits) != 1:
         raise ck.fail(f"`initial_vertex` refers to vertex id {init!r}, which does not exist")
-    source = np.repeat(np.arange(n, dtype=np.int64 if m >= 1 << 31 else np.int32), degree)
+    source = _EdgeSources(offsets, m)
 
     coop = _unpack(arr("winning_regions.cooperative", (n + 7) // 8), n)
     zero = _unpack(arr("winning_regions.zero_sum", (n + 7) // 8), n)
@@ -942,8 +985,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
 
     def template(player: str) -> PlayerTemplate:
         key = f"templates.{player}."
-        unsafe = _unpack(arr(key + "unsafe", (m + 7) // 8), m)
-        co_live = _unpack(arr(key + "co_live", (m + 7) // 8), m)
+        unsafe = _Bits(arr(key + "unsafe", (m + 7) // 8), m)
+        co_live = _Bits(arr(key + "co_live", (m + 7) // 8), m)
         cond = arr(key + "live_groups.condition")
         bounded(key + "live_groups.condition", cond, len(csets))
         g_off = arr(key + "live_groups.offsets", len(cond) + 1).astype(np.int64)
