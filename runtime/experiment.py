@@ -50,6 +50,7 @@ from hrli import progress as display
 from hrli.errors import HrliError
 from hrli.fileio import write_text_atomic
 from hrli.runtime import runlog
+from hrli.runtime.feedback import DEFAULT_LIVE_RULE
 from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
     RunResult,
@@ -164,7 +165,7 @@ class Job:
     stride: int
     progress: float = 0.0
     human_progress: float = 0.0
-    live_rule: str = "every-skip"
+    live_rule: str = DEFAULT_LIVE_RULE
     #: where to write the run's per-move event log (None: no log)
     events: str | None = None
 
@@ -532,7 +533,7 @@ def main_experiment(
     stride: int = 5,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    live_rule: str = "every-skip",
+    live_rule: str = DEFAULT_LIVE_RULE,
     figures: bool = True,
     root: str | os.PathLike[str] | None = None,
     table: Mapping[str, Sequence[Scenario]] | None = None,
