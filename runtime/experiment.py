@@ -151,6 +151,9 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
 # ------------------------------------------------------------------ jobs
 @dataclass(frozen=True)
 class Job:
+    """One run to play: a scenario's compiled templates files, the variant, α, the run and
+    its seed, and the protocol's settings (picklable, for the worker processes)."""
+
     scenario: Scenario
     robot_file: str
     human_file: str
