@@ -5,8 +5,10 @@ problem generated for N×N cells) is compiled by the explicit engine (where
 it fits: ``--explicit-max``) and by the symbolic one, each in its own child
 process, so that peak RSS is the backend's own.  Printed per run: reachable
 states (checked against the closed form Σ_{b,r≤3} n!/(b! r! (n−b−r)!), which
-depends on no engine), vertices, cooperative and zero-sum vertices, seconds
-per stage, peak RSS, and the symbolic/explicit time ratio where both ran.
+depends on no engine), vertices, cooperative and zero-sum vertices, wall and
+CPU seconds (the machine is shared: CPU seconds are the comparable figure),
+seconds per stage, peak RSS, the CPU time per move of a Controller playing
+500 moves on the written file, and the symbolic/explicit CPU ratio.
 ``--order name`` measures the BDD variable-order heuristic against the
 explicit engine's name order.  Usage::
 
@@ -70,7 +72,26 @@ def task_text(n_side: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def child(backend: str, n_side: int, order: str) -> dict[str, Any]:
+def play(path: Path, moves: int) -> float:
+    """CPU seconds per move of a Controller on the file: the robot's choices and a
+    seeded random human, feedback asked at every human turn."""
+    import random
+
+    import hrli
+
+    ctrl = hrli.Controller(hrli.load(path), alpha=0.05, seed=1)
+    rng = random.Random(7)
+    start = time.process_time()
+    for _ in range(moves):
+        if ctrl.turn == "robot":
+            ctrl.robot()
+        else:
+            ctrl.feedback()
+            ctrl.human(rng.choice(ctrl.available()))
+    return (time.process_time() - start) / moves
+
+
+def child(backend: str, n_side: int, order: str, moves: int = 500) -> dict[str, Any]:
     from hrli.driver import compile_files
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -79,10 +100,15 @@ def child(backend: str, n_side: int, order: str) -> dict[str, Any]:
         task = Path(tmp) / "task.ltl"
         task.write_text(task_text(n_side))
         start = time.perf_counter()
+        cpu = time.process_time()
         result = compile_files(str(GRID / "domain.pddl"), str(prob), str(task),
                                backend=backend, variable_order=order,
                                max_states=10**9, progress=False)
         seconds = time.perf_counter() - start
+        cpu = time.process_time() - cpu
+        path = Path(tmp) / ("t.bdd" if backend == "symbolic" else "t.json")
+        path.write_text(result.to_text() if backend == "symbolic" else result.to_json())
+        per_move = play(path, moves)
     stats = result.stats
     return {
         "backend": backend,
@@ -93,6 +119,8 @@ def child(backend: str, n_side: int, order: str) -> dict[str, Any]:
         "cooperative": int(stats["cooperative_vertices"]),
         "zero_sum": int(stats["zero_sum_vertices"]),
         "seconds": round(seconds, 2),
+        "cpu_seconds": round(cpu, 2),
+        "ms_per_move": round(per_move * 1000, 3),
         "stages": {k: round(v, 2) for k, v in result.timings.items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
     }
@@ -110,9 +138,9 @@ def main() -> int:
     if args.child:
         print(json.dumps(child(args.child[0], int(args.child[1]), args.child[2])))
         return 0
-    print("| grid | backend | states (closed form) | vertices | coop | zero-sum | seconds "
-          "| stages | peak MB | symbolic/explicit |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| grid | backend | states (closed form) | vertices | coop | zero-sum | wall s "
+          "| CPU s | stages (wall) | peak MB | ms/move (CPU, 500 moves) | symbolic/explicit (CPU) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n_side in args.sizes:
         rows: dict[str, dict[str, Any]] = {}
         for backend in ("explicit", "symbolic"):
@@ -125,25 +153,26 @@ def main() -> int:
                 )
             except subprocess.TimeoutExpired:
                 print(f"| {n_side}×{n_side} | {backend} | timeout after {args.timeout:.0f} s "
-                      "| | | | | | | |", flush=True)
+                      "| | | | | | | | | |", flush=True)
                 continue
             except subprocess.CalledProcessError as exc:
                 print(f"| {n_side}×{n_side} | {backend} | failed: "
-                      f"{exc.stderr.strip().splitlines()[-1:]} | | | | | | | |", flush=True)
+                      f"{exc.stderr.strip().splitlines()[-1:]} | | | | | | | | | |", flush=True)
                 continue
             row = json.loads(out.stdout)
             rows[backend] = row
             ok = "✓" if row["states"] == closed_form(n_side) else "✗"
             ratio = ""
             if backend == "symbolic" and "explicit" in rows:
-                ratio = f"{row['seconds'] / max(rows['explicit']['seconds'], 1e-9):.2f}×"
+                ratio = f"{row['cpu_seconds'] / max(rows['explicit']['cpu_seconds'], 1e-9):.2f}×"
                 same = all(rows["explicit"][k] == row[k]
                            for k in ("states", "vertices", "cooperative", "zero_sum"))
                 ratio += " (same counts)" if same else " (COUNTS DIFFER)"
             stages = " ".join(f"{k} {v}" for k, v in row["stages"].items())
             print(f"| {n_side}×{n_side} | {backend} ({row['order']}) | {row['states']:,} {ok} | "
                   f"{row['vertices']:,} | {row['cooperative']:,} | {row['zero_sum']:,} | "
-                  f"{row['seconds']} | {stages} | {row['peak_rss_mb']} | {ratio} |", flush=True)
+                  f"{row['seconds']} | {row['cpu_seconds']} | {stages} | {row['peak_rss_mb']} | "
+                  f"{row['ms_per_move']} | {ratio} |", flush=True)
     return 0
 
 

@@ -214,38 +214,53 @@ class SymbolicGame:
         """Vertices of ``mask`` with a successor in ``target ∧ mask``."""
         return mask & self.sources(self.into(target & mask))
 
-    def universal_pre(self, region: BDD, mask: BDD) -> BDD:
+    def universal_pre(self, region: BDD, mask: BDD, into_mask: EdgeSet | None = None) -> BDD:
         """Vertices of ``mask`` with a successor in ``region`` and all their
-        successors inside ``mask`` in ``region`` (``region ⊆ mask``)."""
-        some = self.sources(self.into(region))
-        escape = self.sources(self.into(mask & -region))
+        successors inside ``mask`` in ``region`` (``region ⊆ mask``).
+
+        An edge into ``mask`` but not into ``region`` is ``into(mask)_k ∧
+        ¬into(region)_k`` (successors are unique), so with ``into_mask``
+        computed once per closure each step needs one ``into``, not two.
+        """
+        into_region = self.into(region)
+        if into_mask is None:
+            into_mask = self.into(mask)
+        some = self.sources(into_region)
+        escape = self.bdd.disj(m & -r for m, r in zip(into_mask, into_region, strict=True))
         return mask & some & -escape
 
-    @staticmethod
-    def _least(start: BDD, step: Callable[[BDD], BDD]) -> BDD:
-        """The least fixpoint above ``start`` of ``X ↦ X ∪ step(X)``."""
-        region = start
+    def force_closure(self, target: BDD, mask: BDD, into_mask: EdgeSet | None = None) -> BDD:
+        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
+        into_mask = self.into(mask) if into_mask is None else into_mask
+        region = target & mask
         while True:
-            grown = region | step(region)
+            grown = region | self.universal_pre(region, mask, into_mask)
             if grown == region:
                 return region
             region = grown
 
-    def force_closure(self, target: BDD, mask: BDD) -> BDD:
-        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
-        return self._least(target & mask, lambda r: self.universal_pre(r, mask))
+    def _reach(self, start: BDD, mask: BDD) -> BDD:
+        """``μY. start ∨ EX_mask(Y)``, expanding only the newest layer each step
+        (``EX`` distributes over union)."""
+        region = frontier = start
+        while frontier != self.bdd.false:
+            frontier = self.ex(frontier, mask) & -region
+            region = region | frontier
+        return region
 
     def cooperative_attractor(self, target: BDD, mask: BDD) -> BDD:
         """Backward reachability of ``target`` inside ``mask``."""
-        return self._least(target & mask, lambda r: self.ex(r, mask))
+        return self._reach(target & mask, mask)
 
     def attractor(self, target: BDD, player: int, mask: BDD) -> BDD:
         """``Attr_player(target)`` inside ``mask`` (Zielonka 1998, Def. 2.2)."""
         mine = self.owned_by(player)
+        into_mask = self.into(mask)
         region = target & mask
         while True:
-            some = self.sources(self.into(region))
-            escape = self.sources(self.into(mask & -region))
+            into_region = self.into(region)
+            some = self.sources(into_region)
+            escape = self.bdd.disj(m & -r for m, r in zip(into_mask, into_region, strict=True))
             grown = region | (mask & some & (mine | -escape))
             if grown == region:
                 return region
@@ -264,8 +279,7 @@ class SymbolicGame:
             return b.false
         z = mask
         while True:
-            reach_z = good & self.ex(z, mask)
-            y = self._least(reach_z, lambda r: self.ex(r, mask))
+            y = self._reach(good & self.ex(z, mask), mask)
             if y == z:
                 return z
             z = y
@@ -351,11 +365,13 @@ class _Layers:
     def __init__(self, game: SymbolicGame, mask: BDD, seed: BDD) -> None:
         self.game = game
         self.mask = mask
+        self.into_mask = game.into(mask)  # once for every layer's closure
         self.region = game.bdd.false
         self.add(seed & mask)
 
     def add(self, vertices: BDD) -> None:
-        self.region = self.game.force_closure(self.region | vertices, self.mask)
+        self.region = self.game.force_closure(self.region | vertices, self.mask,
+                                              self.into_mask)
 
     def pending(self, player: int | None) -> BDD:
         """Vertices of ``mask`` outside the region with an edge into it (of ``player``)."""
