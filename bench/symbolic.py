@@ -139,7 +139,8 @@ def main() -> int:
         print(json.dumps(child(args.child[0], int(args.child[1]), args.child[2])))
         return 0
     print("| grid | backend | states (closed form) | vertices | coop | zero-sum | wall s "
-          "| CPU s | stages (wall) | peak MB | ms/move (CPU, 500 moves) | symbolic/explicit (CPU) |")
+          "| CPU s | stages (wall) | peak MB | ms/move (CPU, 500 moves) "
+          "| symbolic/explicit (CPU) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n_side in args.sizes:
         rows: dict[str, dict[str, Any]] = {}

@@ -39,7 +39,7 @@ one (successors outside the subgame are ignored, dead ends never join).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from hrli.solver.bdd import BDD, BddManager
