@@ -14,7 +14,7 @@ any user file; :func:`problem_text` writes the PDDL problem of the layout for
 the turn-based kitchen domain of ``domains/overcooked/domain.pddl`` (the same
 rules for every layout: several pots, dispensers and serving stations are
 several objects of their types); :func:`task_text` writes the three Table I
-tasks of the paper (Section V).  ``domains/overcooked_ai.md`` is the
+tasks of the paper (Section V).  ``docs/overcooked-ai.md`` describes the
 abstraction: what the model keeps, what it drops, and the state counts.
 
 Cook 1 is the robot and cook 2 the human.  A layout the model cannot express
@@ -37,7 +37,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hrli.errors import HrliError, SourceError, SourcePos, UnsupportedFeatureError, suggest
+from hrli.errors import (
+    HrliError,
+    SourceError,
+    SourcePos,
+    UnsupportedFeatureError,
+    did_you_mean,
+)
 from hrli.fileio import write_text_atomic
 
 #: The five layouts of Carroll et al. (2019), bundled with their Table I tasks.
@@ -122,13 +128,16 @@ class Layout:
 
     @property
     def width(self) -> int:
+        """Number of columns."""
         return len(self.terrain[0])
 
     @property
     def height(self) -> int:
+        """Number of rows."""
         return len(self.terrain)
 
     def tile(self, xy: Cell) -> str:
+        """The layout character at ``xy`` (``" "`` is floor)."""
         x, y = xy
         return self.terrain[y][x]
 
@@ -142,6 +151,7 @@ class Layout:
         ]
 
     def neighbours(self, xy: Cell) -> list[Cell]:
+        """The cells next to ``xy`` (up, down, left, right) inside the grid."""
         x, y = xy
         return [
             (x + dx, y + dy)
@@ -150,6 +160,7 @@ class Layout:
         ]
 
     def floor_neighbours(self, xy: Cell) -> list[Cell]:
+        """The floor cells next to ``xy``."""
         return [n for n in self.neighbours(xy) if self.tile(n) == " "]
 
     @property
@@ -216,14 +227,13 @@ def read_layout(source: str | os.PathLike[str], *, text: str | None = None) -> L
 
     for key in values:
         if key not in KNOWN_KEYS:
-            hint = suggest(key, KNOWN_KEYS)
             message = (
                 f"layout key {key!r} is not supported by the turn-based model"
                 + (" (a custom start state: the model starts from the grid)"
                    if key == "start_state" else "")
             )
             raise UnsupportedFeatureError(message, key_pos(key), source_line=src(nodes[key].lineno),
-                                          hint=f"did you mean {hint!r}?" if hint else None)
+                                          hint=did_you_mean(key, KNOWN_KEYS))
     if "grid" not in values:
         raise LayoutError("the layout has no 'grid'", at(1, 1), source_line=src(1))
     grid = values["grid"]
@@ -465,12 +475,18 @@ class Model:
     counters: tuple[Cell, ...]
 
     def cell_name(self, xy: Cell) -> str:
+        """The PDDL object of cell ``xy``: ``c<x><y>``, or ``c<x>_<y>`` on grids wider or taller
+        than 10.
+        """
         x, y = xy
         if self.layout.width <= 10 and self.layout.height <= 10:
             return f"c{x}{y}"
         return f"c{x}_{y}"
 
     def station_name(self, kind: str, xy: Cell) -> str:
+        """The PDDL object of the station of ``kind`` at ``xy`` (its type's prefix and the cell's
+        coordinates).
+        """
         prefix = STATION_TYPES[kind][1]
         return prefix + self.cell_name(xy)[1:]
 
@@ -719,10 +735,10 @@ def layout_path(name: str) -> Path:
 def bundled_layout(name: str) -> Layout:
     """One of the classic layouts (:data:`CLASSIC`), from its bundled ``.layout`` file."""
     if name not in CLASSIC:
-        hint = suggest(name, CLASSIC)
+        hint = did_you_mean(name, CLASSIC)
         raise HrliError(
             f"no bundled Overcooked-AI layout {name!r}"
-            + (f" (did you mean {hint!r}?)" if hint else "")
+            + (f" ({hint})" if hint else "")
             + f"; bundled: {', '.join(CLASSIC)}"
         )
     return read_layout(layout_path(name))

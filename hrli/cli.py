@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -29,6 +30,25 @@ if TYPE_CHECKING:
     from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` after an option's help, unless the help already says it.
+
+    Flags (default False) and options without a default (None) show nothing:
+    "default: None" would tell a reader nothing.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            "default" in text
+            or action.default in (None, False, argparse.SUPPRESS)
+            or not action.option_strings
+            or action.default == []
+        ):
+            return text
+        return text + " (default: %(default)s)"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -81,6 +101,21 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="stop exploring after N states (default: 5,000,000)",
     )
     p.add_argument(
+        "--max-memory",
+        type=float,
+        metavar="GIB",
+        help="memory the explicit stages may use, checked against each stage's estimate "
+        "before it starts (default: the memory available now)",
+    )
+    p.add_argument(
+        "--max-ground",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="stop grounding a quantifier or schema that expands over more than N "
+        "assignments (default: 1,000,000; all of grounding: 20 N)",
+    )
+    p.add_argument(
         "--ltl-timeout",
         type=_positive_seconds,
         default=60.0,
@@ -113,6 +148,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``hrli`` argument parser: one subcommand per stage or use (compile, solve, verify, dump,
+    simulate, play, …).
+    """
     parser = _Parser(
         prog="hrli",
         description="hrli: PDDL + LTL task → parity game → permissive strategy "
@@ -142,9 +180,11 @@ def build_parser() -> argparse.ArgumentParser:
         "pgsolver (max-even, owner 0 = robot, vertex 0 initial) or "
         "HOA (spot-state-player 1 = robot) format.",
     )
-    p.add_argument("game", metavar="GAME")
+    p.add_argument("game", metavar="GAME",
+                   help="a parity game in pgsolver or HOA format ('-': stdin)")
     p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
-    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto",
+                   help="the game's format (auto: HOA if it starts with 'HOA:')")
     _solver_argument(p)
     p.add_argument(
         "--output-format",
@@ -158,16 +198,23 @@ def build_parser() -> argparse.ArgumentParser:
         default="error",
         help="a vertex without successors: report it (error), or let its owner lose",
     )
-    p.add_argument("--no-timings", action="store_true")
+    p.add_argument("--no-timings", action="store_true",
+                   help="leave timings out of the JSON (byte-identical output across runs)")
     p.set_defaults(run=cmd_solve)
 
     p = sub.add_parser(
         "verify",
         help="check a templates JSON file independently of the solver",
-        description="Check guarantees (i)-(iii) of Prop. 2 on the game stored in "
-        "the file; print a lasso counterexample on failure.",
+        description="Check the guarantees of Prop. 2 on the game stored in the file, "
+        "sharing no code with the solver: ownership of every template constraint, the "
+        "cooperative region W, closure of W, (i) every winning play in W complies with the "
+        "assumption, (ii) every play in W that complies with both templates wins, (iii) every "
+        "vertex of the strategy's owner in W keeps an edge neither unsafe nor co-live, (iv) "
+        "every other vertex in W keeps an edge that is not unsafe, and the status fields "
+        "(docs/verifier.md). Prints a lasso counterexample on failure (exit 1).",
     )
-    p.add_argument("templates", metavar="JSON")
+    p.add_argument("templates", metavar="JSON",
+                   help="a templates file written by hrli compile or hrli solve ('-': stdin)")
     p.set_defaults(run=cmd_verify)
 
     p = sub.add_parser(
@@ -175,14 +222,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the pipeline up to one stage and print its artefact",
         description="Show counts and a readable sample of one stage's output.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, or a bundled name")
     p.add_argument(
-        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground"
+        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground",
+        help="the last stage to run"
     )
     p.add_argument("--sample", type=int, default=5, help="how many items of each kind to show")
     p.set_defaults(run=cmd_dump)
 
-    p = sub.add_parser("simulate", help="run one robot-human interaction and print its trace")
+    p = sub.add_parser(
+        "simulate",
+        help="run one robot-human interaction and print its trace",
+        description="Play one interaction of the adaptive robot (Π_r, feedback at threshold "
+        "α) with a simulated human who follows its own templates (its task compiled with roles "
+        "swapped) and heeds feedback with probability --comply; print every move, the "
+        "feedback given and a summary (docs/runtime.md). Takes PDDL domain, problem and task "
+        "(or a bundled name), or one or two compiled templates files (the robot's, then the "
+        "human's).",
+    )
     _compile_arguments_simulate(p)
     p.set_defaults(run=cmd_simulate)
 
@@ -204,8 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="JSON",
         help="the human's own templates (objective human), for its progress panel",
     )
-    p.add_argument("--port", type=int, default=8765)
-    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8765, help="the page's TCP port")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (0.0.0.0: every interface)")
     p.add_argument(
         "--allow-host",
         action="append",
@@ -216,10 +275,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
-    p.add_argument("--participant", metavar="ID")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
+    p.add_argument("--participant", metavar="ID", help="a participant id written into the logs")
+    p.add_argument("--seed", type=int, default=0, help="seed of the robot's choices")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α (changeable on the page)")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS",
+                   help="pause before the robot's move, so a person can follow it")
     p.set_defaults(run=cmd_play)
 
     p = sub.add_parser(
@@ -244,42 +305,89 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
-    p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
-    p.add_argument("name", choices=("gridworld", "overcooked"))
-    p.add_argument("--out", default="results", metavar="DIR")
-    p.add_argument("--runs", type=int, default=10)
-    p.add_argument("--max-moves", type=int, default=500)
-    p.add_argument("--workers", type=int, default=2)
+    p = sub.add_parser(
+        "experiment",
+        help="reproduce the paper's experiments (CSV + figures)",
+        description="Section V of the paper: for each scenario, each feedback threshold α and "
+        "each run, one interaction between the adaptive robot and a simulated human, with two "
+        "baselines (a non-adaptive robot, a robot without feedback). Writes runs.csv (appended "
+        "run by run: Ctrl-C keeps every finished run, --resume plays the rest), series.csv, "
+        "summary.csv, timeseries.csv and figures (mean over runs, band ± 1 sd). "
+        "Two regimes (docs/experiments.md): --preset paper, the protocol as the paper states "
+        "it, where robot and human pick uniformly among their template-allowed actions (the "
+        "Overcooked cooks then deliver about 2 soups in 500 moves); and --preset "
+        "goal-directed (--progress 0.9 --human-progress 0.9), where each agent, at a source of "
+        "its own template's live groups, takes one of their edges with probability 0.9 and "
+        "otherwise any allowed action, which delivers the paper's 10 soups.",
+        epilog="Settings not given come from the preset (default: paper), or with --resume "
+        "from the interrupted experiment's experiment.json.",
+    )
+    p.add_argument("name", choices=("gridworld", "overcooked"), help="which experiment")
+    p.add_argument("--out", default="results", metavar="DIR",
+                   help="where to write the results (default: results)")
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESET_NAMES),
+        help="a protocol: paper (α 0.00–0.10, 10 runs, 500 moves or 10 soups, uniform "
+        "agents) or goal-directed (the same with --progress 0.9 --human-progress 0.9); "
+        "options given beside it win (default: paper)",
+    )
+    p.add_argument("--resume", action="store_true",
+                   help="finish the interrupted experiment in --out: play only the runs "
+                   "runs.csv does not have, with its recorded settings")
+    p.add_argument("--runs", type=int, metavar="N", help="runs per scenario, variant and α "
+                   "(default: 10)")
+    p.add_argument("--max-moves", type=int, metavar="N",
+                   help="stop a run after N moves, robot's and human's together (default: 500)")
+    p.add_argument("--soups", type=int, metavar="N",
+                   help="overcooked: stop a run after N delivered soups (default: 10)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes that play runs; never capped (default: the cores this process may "
+        "use)",
+    )
     p.add_argument(
         "--alphas",
         type=_alphas,
         metavar="A,B,...",
-        help="feedback thresholds (default 0.00,0.01,...,0.10)",
+        help="feedback thresholds (default: 0.00,0.01,...,0.10)",
     )
     p.add_argument(
         "--scenarios",
         type=lambda t: t.split(","),
         metavar="NAME,...",
-        help="only these scenarios (overcooked: identical,incompatible,compatible)",
+        help="only these scenarios (overcooked: identical,incompatible,compatible; "
+        "default: all)",
     )
-    p.add_argument("--seed", type=int)
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--comply", type=float, help="probability the human heeds feedback")
+    p.add_argument("--seed", type=int, help="base of the per-run seeds (default: 0)")
+    p.add_argument("--window", type=int, metavar="N",
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--comply", type=float, metavar="P",
+                   help="probability the human heeds feedback (default: 1.0)")
     p.add_argument(
         "--progress",
         type=float,
-        help="robot's bias towards its own live-group edges (0 = uniform, the paper)",
+        metavar="P",
+        help="the robot's bias towards its own live-group edges: 0 = uniform, the paper's "
+        "mechanism; 0.9 = goal-directed (default: 0)",
     )
     p.add_argument(
         "--human-progress",
         type=float,
-        help="the simulated human's bias towards its own live-group edges",
+        metavar="P",
+        help="the simulated human's bias towards its own live-group edges (default: 0)",
     )
     p.add_argument(
         "--live-rule",
         choices=("every-skip", "repeat-skip", "lasso"),
-        help="when skipping a live group counts as a violation (docs/runtime.md)",
+        help="when skipping a live group counts as a violation (docs/runtime.md; "
+        "default: every-skip)",
     )
+    p.add_argument("--events", action="store_true",
+                   help="also write each run's per-move event log to DIR/events/ (with the "
+                   "templates in DIR/compiled/; large: ≈ 25 MB per Overcooked scenario)")
     p.add_argument(
         "--domains",
         metavar="DIR",
@@ -329,7 +437,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_examples)
     for command in sub.choices.values():
         _display_arguments(command)
+    _help_with_defaults(parser)
     return parser
+
+
+def _help_with_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every (sub)command's help shows the defaults (:class:`_Help`)."""
+    parser.formatter_class = _Help
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for command in action.choices.values():
+                _help_with_defaults(command)
 
 
 def _display_arguments(p: argparse.ArgumentParser) -> None:
@@ -347,17 +465,28 @@ def _display_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", metavar="FILE")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--comply", type=float, default=1.0)
-    p.add_argument("--max-moves", type=int, default=200)
-    p.add_argument("--non-adaptive", action="store_true")
-    p.add_argument("--no-feedback", action="store_true")
-    p.add_argument("--log", metavar="JSONL")
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--progress", type=float, help="robot's bias towards its live-group edges")
-    p.add_argument("--human-progress", type=float, help="human's bias towards its live groups")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, a bundled name, or templates "
+                   "files (robot's, then human's)")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α: the robot asks for compliance once the human's "
+                   "violation frequency exceeds it")
+    p.add_argument("--seed", type=int, default=0, help="seed of robot's and human's choices")
+    p.add_argument("--comply", type=float, default=1.0,
+                   help="probability the simulated human heeds feedback")
+    p.add_argument("--max-moves", type=int, default=200,
+                   help="stop after this many moves (robot's and human's together)")
+    p.add_argument("--non-adaptive", action="store_true",
+                   help="the robot follows one fixed strategy drawn from Π_r")
+    p.add_argument("--no-feedback", action="store_true", help="the robot never gives feedback")
+    p.add_argument("--log", metavar="JSONL",
+                   help="write the per-move event log here (for hrli replay)")
+    p.add_argument("--window", type=int,
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--progress", type=float,
+                   help="robot's bias towards its live-group edges (default: 0, uniform)")
+    p.add_argument("--human-progress", type=float,
+                   help="human's bias towards its live groups (default: 0, uniform)")
 
 
 # ---------------------------------------------------------------------------
@@ -403,6 +532,9 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    """``hrli compile``: run the pipeline and write the templates file (and
+    ``--pg``/``--hoa``/``--stats``).
+    """
     from hrli.driver import split_inputs
 
     stem = _name_stem(args.files)
@@ -422,9 +554,11 @@ def cmd_compile(args: argparse.Namespace) -> int:
         objective=args.objective,
         dead_end=args.dead_end,
         max_states=args.max_states,
+        max_ground=args.max_ground,
         ltl_timeout=args.ltl_timeout,
         on_warning=_warn,
         backend=getattr(args, "backend", "explicit"),
+        max_memory=args.max_memory,
     )
     if getattr(result, "backend", "explicit") == "symbolic":
         return _symbolic_summary(args, result, stem, task_path)
@@ -497,7 +631,7 @@ def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
     start = time.perf_counter()
     domain, problem = load_pddl(*pddl, on_warning=_warn)
     graph = explore_classical(
-        domain, problem, max_states=args.max_states
+        domain, problem, max_states=args.max_states, max_ground=args.max_ground
     )
     seconds = time.perf_counter() - start
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
@@ -520,6 +654,7 @@ def _solver_argument(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``hrli solve``: solve a pgsolver or HOA game with a registered solver (``--solver``)."""
     from hrli.compiler.export import dumps, templates_document, write_atomic
     from hrli.solver.registry import SOLVERS
 
@@ -601,12 +736,14 @@ def _looks_like_hoa(path: str) -> bool:
 
 
 def cmd_dump(args: argparse.Namespace) -> int:
+    """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
     return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """``hrli verify``: check a templates file against Prop. 2 independently of the solver."""
     from hrli.runtime.symbolic_templates import is_symbolic_path
     from hrli.solver.verifier import main_verify
 
@@ -619,6 +756,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
     from hrli.runtime.simulate import main_simulate
 
     args.files = _inputs(args.files)
@@ -626,6 +764,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
     from hrli.runtime.experiment import main_experiment_cli
 
@@ -639,10 +778,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def cmd_ros(args: argparse.Namespace) -> int:
+    """``hrli ros``: run the ROS 2 node that serves the robot's template (extra ``ros``)."""
     from hrli.envs.ros import main_ros
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
     return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
+
+
+#: hrli.runtime.experiment.PRESETS, named here so that --help imports nothing more.
+PRESET_NAMES = ("paper", "goal-directed")
 
 
 def _name_stem(files: Sequence[str]) -> str | None:
@@ -665,6 +809,7 @@ def _inputs(files: Sequence[str]) -> list[str]:
 
 
 def cmd_examples(args: argparse.Namespace) -> int:
+    """``hrli examples``: list the bundled domains, or copy them into a folder to edit."""
     from hrli.domains import bundled, copy_examples
 
     if args.list:
@@ -693,6 +838,16 @@ def _seconds(text: str, *, zero: bool) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
+    return value
+
+
 def _positive_seconds(text: str) -> float:
     return _seconds(text, zero=False)
 
@@ -714,6 +869,7 @@ def _alphas(text: str) -> list[float]:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
+    """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
         from hrli.runtime.play import main_play
     except ImportError as exc:  # the optional web stack is missing
@@ -752,6 +908,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """``hrli replay``: recompute a session or simulation log and report any field that differs."""
     from hrli.runtime.replay import main_replay
 
     return int(
@@ -797,8 +954,9 @@ def _raise_terminated(signum: int, _frame: object) -> None:
 #: still recurses too far is reported as input nested too deeply (exit 2).
 COMMAND_STACK_BYTES = 256 << 20
 COMMAND_RECURSION_LIMIT = 30_000
-#: Commands that must run on the main thread (uvicorn installs signal handlers).
-_MAIN_THREAD_COMMANDS = ("play",)
+#: Commands that must run on the main thread (uvicorn installs signal handlers; the ROS
+#: node takes SIGINT itself, to stop cleanly).
+_MAIN_THREAD_COMMANDS = ("play", "ros")
 
 
 def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
@@ -873,8 +1031,16 @@ def _install_signal_handlers() -> list[tuple[int, object]]:
 
 
 def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
+    """Parse ``argv`` with ``parser`` and run the chosen subcommand; user errors exit 2 without a
+    traceback.
+    """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    try:
+        _read_stdin_arguments(args)
+    except HrliError as exc:
+        print(f"hrli: {exc}", file=sys.stderr)
+        return getattr(exc, "exit_code", EXIT_USAGE)
     previous_display = progress.configured()
     progress.configure(
         False if getattr(args, "quiet", False) else (True if args.show_progress else None)
@@ -924,6 +1090,62 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
+
+
+#: The arguments of each command that name a file to read, where '-' means standard input.
+STDIN_ARGUMENTS = {
+    "compile": ("files",), "dump": ("files",), "simulate": ("files",),
+    "play": ("files", "templates", "human_templates"), "verify": ("templates",),
+    "solve": ("game",), "replay": ("log", "templates", "human_templates"),
+}
+
+
+def _read_stdin_arguments(args: argparse.Namespace) -> None:
+    """Replace a '-' input by a file holding standard input, read once.
+
+    The stages read paths (some twice: the task's format is sniffed first), so
+    standard input is copied to a private temporary file, removed at exit; an
+    error message names that file (``…/hrli-stdin-…/stdin.ltl:3:7``).  Only
+    one input can come from standard input.
+    """
+    names = STDIN_ARGUMENTS.get(getattr(args, "command", ""), ())
+    taken = False
+    for name in names:
+        value = getattr(args, name, None)
+        values = value if isinstance(value, list) else [value]
+        if "-" not in values:
+            continue
+        if taken or values.count("-") > 1:
+            raise HrliError("standard input ('-') can stand for one input file only")
+        taken = True
+        path = _stdin_copy()
+        replaced = [path if v == "-" else v for v in values]
+        setattr(args, name, replaced if isinstance(value, list) else replaced[0])
+
+
+def _stdin_copy() -> str:
+    import atexit
+    import shutil
+    import tempfile
+
+    data = sys.stdin.buffer.read()
+    head = data.lstrip()[:16]
+    if head.startswith(b"{") or head.startswith(b"HRLI"):
+        suffix = ".json"
+    elif head.startswith(b"HOA:"):
+        suffix = ".hoa"
+    elif head.startswith(b"parity") or head[:1].isdigit():
+        suffix = ".pg"
+    elif head.startswith((b"(", b";")):
+        suffix = ".pddl"
+    else:
+        suffix = ".ltl"
+    directory = tempfile.mkdtemp(prefix="hrli-stdin-")
+    atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    path = os.path.join(directory, "stdin" + suffix)
+    with open(path, "wb") as handle:
+        handle.write(data)
+    return path
 
 
 def _first_line(exc: BaseException) -> str:
