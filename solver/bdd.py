@@ -144,11 +144,67 @@ class BddManager:
         return out
 
     def count(self, u: BDD, cube: BDD) -> int:
-        """The number of assignments to the variables of ``cube`` satisfying ``u``.
+        """The number of assignments to the variables of ``cube`` satisfying ``u``
+        (exact, a Python integer); variables of ``u`` outside ``cube`` are
+        quantified out first.
 
-        BuDDy returns a double, exact up to 2^53 (far above any game here).
+        BuDDy's ``bdd_satcountset`` divides a double count over *every* BuDDy
+        variable of the process, which overflows once more than about a
+        thousand variables exist (many games in one process); so the count is
+        a walk over the nodes here.
         """
-        return int(round(self.b.bdd_satcountset(u, cube)))
+        b = self.b
+        levels: list[int] = []
+        c = cube
+        while c != self.true and c != self.false:
+            levels.append(self._position[int(b.bdd_var(c))])
+            c = b.bdd_high(c)
+        rank = {lvl: i for i, lvl in enumerate(levels)}  # cube variables in order
+        n = len(levels)
+        support = b.bdd_support(u)
+        other = self.true
+        s = support
+        while s != self.true and s != self.false:
+            if self._position[int(b.bdd_var(s))] not in rank:
+                other = other & b.bdd_ithvar(int(b.bdd_var(s)))
+            s = b.bdd_high(s)
+        if other != self.true:
+            u = self.exist(u, other)
+        false_id, true_id = self.false.id(), self.true.id()
+        memo: dict[int, tuple[int, int]] = {}  # node id -> (count below, rank)
+
+        def rank_of(node: BDD) -> int:
+            key = node.id()
+            if key in (false_id, true_id):
+                return n
+            return rank[self._position[int(b.bdd_var(node))]]
+
+        def value(node: BDD) -> int:
+            key = node.id()
+            if key == false_id:
+                return 0
+            if key == true_id:
+                return 1
+            return memo[key][0]
+
+        stack = [(u, False)]
+        while stack:
+            node, ready = stack.pop()
+            key = node.id()
+            if key in (false_id, true_id) or key in memo:
+                continue
+            low, high = b.bdd_low(node), b.bdd_high(node)
+            if not ready:
+                stack.append((node, True))
+                stack.append((low, False))
+                stack.append((high, False))
+                continue
+            r = rank_of(node)
+            # a child that skips cube variables stands for 2^skipped assignments
+            below_low = value(low) << (rank_of(low) - r - 1)
+            below_high = value(high) << (rank_of(high) - r - 1)
+            memo[key] = (below_low + below_high, r)
+        return value(u) << rank_of(u)
 
     def node_count(self, u: BDD) -> int:
         """Number of BDD nodes of ``u``."""

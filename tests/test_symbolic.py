@@ -318,3 +318,15 @@ def test_verify_symbolic_catches_tampering(tmp_path: Path) -> None:
     report = verify_symbolic(str(_symbolic_file(tmp_path, formula, smaller_region)))
     failed = {c.name for c in report.checks if c.passed is False}
     assert "region" in failed and not report.explicit.check("region").passed
+
+
+def test_count_is_exact_with_many_bdd_variables() -> None:
+    """Regression: BuDDy's satcountset overflowed (inf) once a process had more
+    than about a thousand BDD variables, as after many compilations."""
+    BddManager([f"filler{i}" for i in range(1500)])
+    b = BddManager([f"x{i}" for i in range(4)] + [f"y{i}" for i in range(70)])
+    xs = [b.var(f"x{i}") for i in range(4)]
+    u = (xs[0] | xs[1]) & -xs[3]
+    assert b.count(u, b.cube(f"x{i}" for i in range(4))) == 6  # 3 of 4 on x0,x1 × x2 free
+    everything = b.cube([*(f"x{i}" for i in range(4)), *(f"y{i}" for i in range(70))])
+    assert b.count(u, everything) == 6 * 2**70  # exact beyond 2^53
