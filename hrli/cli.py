@@ -16,6 +16,7 @@ import math
 import os
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -27,6 +28,8 @@ from hrli import __version__, progress
 from hrli.errors import HrliError
 
 if TYPE_CHECKING:
+    from hrli.driver import Compilation, CompileOptions, CompileResult
+    from hrli.runtime.templates import Templates
     from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -55,7 +58,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse exits 2 on usage errors, which is our user-error code already."""
 
 
-def _compile_arguments(p: argparse.ArgumentParser) -> None:
+def _compile_arguments(p: argparse.ArgumentParser, *, dump: bool = False) -> None:
+    """The flags of ``hrli compile``; ``hrli dump`` takes the files and every pipeline option."""
     p.add_argument(
         "files",
         nargs="+",
@@ -63,6 +67,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
         "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
+    _pipeline_arguments(p)
+    if dump:
+        return
     p.add_argument(
         "-o",
         "--output",
@@ -80,6 +87,31 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="print statistics as JSON on stdout (without a task file: explore the "
         "classical one-player state space)",
     )
+    p.add_argument(
+        "--format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name, JSON "
+        "otherwise; without -o, binary beyond 2,000,000 edges)",
+    )
+    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
+    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave timings out of the JSON (byte-identical output across runs)",
+    )
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
+
+
+def _pipeline_arguments(p: argparse.ArgumentParser, *, objective: bool = True) -> None:
+    """The options of every pipeline stage (hrli.driver.CompileOptions).
+
+    ``hrli compile`` and ``hrli dump`` choose the objective; ``simulate``,
+    ``play`` and ``experiment`` compile both.
+    """
     p.add_argument(
         "--dead-end",
         choices=("wait", "error", "lose"),
@@ -122,28 +154,17 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
     )
+    if objective:
+        p.add_argument(
+            "--objective",
+            choices=("robot", "human"),
+            default="robot",
+            help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
+        )
     p.add_argument(
-        "--objective",
-        choices=("robot", "human"),
-        default="robot",
-        help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
-    )
-    p.add_argument(
-        "--format",
-        choices=("auto", "json", "binary"),
-        default="auto",
-        help="templates encoding (default auto: binary for a .bin output name, JSON "
-        "otherwise; without -o, binary beyond 2,000,000 edges)",
-    )
-    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
-    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
-    p.add_argument(
-        "--no-timings",
+        "--strict",
         action="store_true",
-        help="leave timings out of the JSON (byte-identical output across runs)",
-    )
-    p.add_argument(
-        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+        help="PDDL sloppiness (a missing requirement, …) is an error, not a warning",
     )
 
 
@@ -222,8 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the pipeline up to one stage and print its artefact",
         description="Show counts and a readable sample of one stage's output.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE",
-                   help="domain.pddl problem.pddl task.ltl, or a bundled name")
+    _compile_arguments(p, dump=True)
     p.add_argument(
         "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground",
         help="the last stage to run"
@@ -256,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="domain.pddl problem.pddl task.ltl (omit with --templates)",
     )
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--templates", metavar="JSON", help="play a compiled templates file")
     p.add_argument(
         "--human-templates",
@@ -323,6 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
         "from the interrupted experiment's experiment.json.",
     )
     p.add_argument("name", choices=("gridworld", "overcooked"), help="which experiment")
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--out", default="results", metavar="DIR",
                    help="where to write the results (default: results)")
     p.add_argument(
@@ -381,9 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip", "lasso"),
+        choices=("every-skip", "repeat-skip", "lasso", "progress"),
         help="when skipping a live group counts as a violation (docs/runtime.md; "
-        "default: every-skip)",
+        "default: every-skip, the paper's reading)",
     )
     p.add_argument("--events", action="store_true",
                    help="also write each run's per-move event log to DIR/events/ (with the "
@@ -466,8 +488,9 @@ def _display_arguments(p: argparse.ArgumentParser) -> None:
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
     p.add_argument("files", nargs="+", metavar="FILE",
-                   help="domain.pddl problem.pddl task.ltl, a bundled name, or templates "
-                   "files (robot's, then human's)")
+                   help="domain.pddl problem.pddl task.ltl, or the robot's (and the human's) "
+                   "templates JSON")
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--alpha", type=float, default=0.05,
                    help="feedback threshold α: the robot asks for compliance once the human's "
                    "violation frequency exceeds it")
@@ -531,51 +554,48 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
     return EXIT_OK if win else EXIT_NEGATIVE
 
 
+def _compile_options(args: argparse.Namespace) -> CompileOptions:
+    """The driver's options from the compile flags (commands without a flag get its default)."""
+    from hrli.driver import CompileOptions
+
+    return CompileOptions(
+        dead_end=getattr(args, "dead_end", "wait"),
+        max_states=getattr(args, "max_states", 5_000_000),
+        ltl_timeout=getattr(args, "ltl_timeout", 60.0),
+        strict=getattr(args, "strict", False),
+        max_ground=getattr(args, "max_ground", None),
+        max_memory=getattr(args, "max_memory", None),
+        progress=None,  # hrli.progress's mode, set from -q / --show-progress
+        on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
+    )
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     """``hrli compile``: run the pipeline and write the templates file (and
     ``--pg``/``--hoa``/``--stats``).
     """
-    from hrli.driver import split_inputs
+    from hrli.driver import Compilation, read_inputs
 
     stem = _name_stem(args.files)
-    args.files = _inputs(args.files)
-    pddl, task_path = split_inputs(tuple(args.files))
+    inputs = read_inputs(_inputs(args.files))
+    options = _compile_options(args)
     if args.check:
-        return _check(pddl, task_path)
-    if task_path is None:
+        return _check(Compilation(inputs, options, objectives=()))
+    if inputs.task is None:
         if not args.stats:
             raise HrliError("no task file given: add task.ltl, or use --check / --stats")
-        return _classical_stats(pddl, args)
-    from hrli.compiler.export import game_to_hoa, write_atomic
-    from hrli.driver import compile_files
-
-    result = compile_files(
-        *args.files,
-        objective=args.objective,
-        dead_end=args.dead_end,
-        max_states=args.max_states,
-        max_ground=args.max_ground,
-        ltl_timeout=args.ltl_timeout,
-        on_warning=_warn,
-        backend=getattr(args, "backend", "explicit"),
-        max_memory=args.max_memory,
-    )
-    if getattr(result, "backend", "explicit") == "symbolic":
-        return _symbolic_summary(args, result, stem, task_path)
-    start = time.perf_counter()
+        return _classical_stats(Compilation(inputs, options, objectives=()))
+    with Compilation(inputs, options, objectives=(args.objective,)) as run:
+        if run.backend() == "symbolic":
+            symbolic = run.symbolic_result(args.objective)
+            return _symbolic_summary(args, symbolic, stem, inputs.task[0])
+        result = run.result(args.objective)
     binary = _binary_output(args.format, args.output, result.game.m)
     out = args.output or (
-        (stem or Path(task_path).stem) + (".templates.bin" if binary else ".templates.json")
+        (stem or Path(inputs.task[0]).stem) + (".templates.bin" if binary else ".templates.json")
     )
-    with progress.stage("export"):
-        result.write(out, binary=binary, timings=not args.no_timings)
-        if args.hoa:
-            write_atomic(args.hoa, game_to_hoa(result.game))
-        if args.pg:
-            from hrli.solver.pgsolver import write_pgsolver
-
-            write_atomic(args.pg, write_pgsolver(result.game))
-    result.timings["export"] = time.perf_counter() - start
+    result.save(out, timings=not args.no_timings, binary=binary, hoa=args.hoa, pg=args.pg)
     stats = result.stats
     if args.stats:
         print(
@@ -584,8 +604,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
                 sort_keys=True,
             )
         )
-    win = bool(result.templates.cooperative[result.game.initial])
-    alone = bool(result.templates.robot_wins[result.game.initial])
+    win, alone = result.cooperative_win, result.wins_alone
     total = sum(result.timings.values())
     _say(
         args,
@@ -600,10 +619,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return EXIT_OK if win else EXIT_NEGATIVE
 
 
-def _check(pddl: list[str], task_path: str | None) -> int:
-    from hrli.compiler.pddl import load_pddl
-
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
+def _check(run: Compilation) -> int:
+    parsed = run.parse()
+    domain, problem, task = parsed.domain, parsed.problem, parsed.task
     summary = (
         f"ok: domain {domain.name} ({len(domain.types)} types, {len(domain.predicates)} "
         f"predicates, {len(domain.actions)} actions"
@@ -611,29 +629,20 @@ def _check(pddl: list[str], task_path: str | None) -> int:
         + f"), problem {problem.name} ({len(problem.objects)} objects, {len(problem.init)} "
         f"initial facts)"
     )
-    if task_path is not None:
-        from hrli.compiler.task import load_task
-        from hrli.compiler.task_query import propositions
-
-        task = load_task(task_path, domain, problem)
+    if task is not None and run.inputs.task is not None:
         summary += (
-            f", task {Path(task_path).name} ({len(propositions(task))} propositions, "
+            f", task {Path(run.inputs.task[0]).name} ({len(run.propositions)} propositions, "
             f"{len(task.definitions)} definitions, first {task.first})"
         )
     print(summary)
     return EXIT_OK
 
 
-def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
-    from hrli.compiler.ground import explore_classical, stats_json
-    from hrli.compiler.pddl import load_pddl
+def _classical_stats(run: Compilation) -> int:
+    from hrli.compiler.ground import stats_json
 
-    start = time.perf_counter()
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
-    graph = explore_classical(
-        domain, problem, max_states=args.max_states, max_ground=args.max_ground
-    )
-    seconds = time.perf_counter() - start
+    graph = run.ground()
+    seconds = sum(run.seconds.values())
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
     return EXIT_OK
 
@@ -739,7 +748,8 @@ def cmd_dump(args: argparse.Namespace) -> int:
     """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
-    return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
+    return dump(_inputs(args.files), args.until, sys.stdout, args.sample,
+                options=_compile_options(args), objective=args.objective)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -755,25 +765,83 @@ def cmd_verify(args: argparse.Namespace) -> int:
         return main_verify(args.templates)
 
 
+def _compile_for_runtime(
+    files: Sequence[str], args: argparse.Namespace
+) -> tuple[CompileResult, CompileResult | None]:
+    """Both objectives' templates from one grounding (the runtime reads only templates)."""
+    from hrli.driver import compile_pair, read_inputs
+
+    inputs = read_inputs(_inputs(files))
+    if inputs.task is None:
+        raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
+    _say(args, "hrli: compiling the robot's and the human's tasks ...")
+    return compile_pair(inputs, _compile_options(args))
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
+    files = list(args.files)
+    if all(f.endswith(".json") and Path(f).is_file() for f in files):
+        if len(files) > 2:
+            raise HrliError("give at most two templates files: the robot's, then the human's")
+        return _simulate(args, files[0], files[1] if len(files) == 2 else None)
+    robot, human = _compile_for_runtime(files, args)
+    note = "" if human is not None else (
+        "# the task has no 'human:' formula: the human acts uniformly at random\n")
+    if args.log is None:
+        return _simulate(args, robot.load(), human.load() if human is not None else None, note)
+    # A log keeps a copy of the templates files it was played on (a replay needs no
+    # recompiling), so the run reads them from files, which go with the directory.
+    with tempfile.TemporaryDirectory(prefix="hrli-simulate-") as tmp:
+        paths = []
+        for role, result in (("robot", robot), ("human", human)):
+            if result is not None:
+                paths.append(str(Path(tmp) / f"{role}.templates.json"))
+                result.save(paths[-1], timings=False)
+        return _simulate(args, paths[0], paths[1] if len(paths) > 1 else None, note)
+
+
+def _simulate(
+    args: argparse.Namespace, robot: str | Templates, human: str | Templates | None,
+    note: str = "",
+) -> int:
     from hrli.runtime.simulate import main_simulate
 
-    args.files = _inputs(args.files)
-    return int(main_simulate(args) or 0)
+    return main_simulate(
+        robot,
+        human,
+        alpha=args.alpha,
+        seed=args.seed,
+        max_moves=args.max_moves,
+        comply=args.comply,
+        adaptive=not args.non_adaptive,
+        feedback=not args.no_feedback,
+        window=args.window if args.window is not None else 100,
+        log=args.log,
+        progress=args.progress or 0.0,
+        human_progress=args.human_progress or 0.0,
+        note=note,
+    )
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
+    from hrli.driver import save_pair
     from hrli.runtime.experiment import main_experiment_cli
 
     if args.layout is not None:
         from hrli.overcooked_cli import cmd_experiment_layout
 
         return cmd_experiment_layout(args)
-
     args.root = args.domains or str(root())
+    options = _compile_options(args)
+
+    def compile_fn(inputs: Sequence[str], robot: str, human: str) -> object:
+        # the runtime reads only templates: both objectives from one grounding, here
+        return save_pair(_inputs(inputs), robot, human, options)
+
+    args.compile_fn = compile_fn
     return main_experiment_cli(args)
 
 
@@ -871,26 +939,39 @@ def _alphas(text: str) -> list[float]:
 def cmd_play(args: argparse.Namespace) -> int:
     """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
-        from hrli.runtime.play import main_play
+        from hrli.runtime.play.server import check_play_address, main_play
     except ImportError as exc:  # the optional web stack is missing
         raise HrliError(
             f"hrli play needs the 'play' extra: pip install 'hrli[play]' ({exc})"
         ) from None
-    domain = problem = task = None
+    robot = human = None
+    documents: dict[str, str] = {}
+    source = None
+    title = None
     if args.files:
-        from hrli.driver import split_inputs
-
-        pddl, task = split_inputs(tuple(_inputs(args.files)))
-        if task is None:
-            raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-        domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)
+        # before compiling: a busy port should not cost a compilation
+        check_play_address(args.host, args.port)
+        robot_result, human_result = _compile_for_runtime(args.files, args)
+        for role, result in (("robot", robot_result), ("human", human_result)):
+            if result is not None:
+                documents[role] = result.to_json(timings=False)
+        robot = robot_result.load()
+        human = human_result.load() if human_result is not None else None
+        files = robot_result.source["files"]
+        task = robot_result.source["task"]
+        pddl = [f for f in files if f != task]
+        source = {"domain": pddl[0], "problem": pddl[1] if len(pddl) > 1 else None,
+                  "task": task}
+        title = Path(pddl[0]).resolve().parent.name
     elif args.templates is None:
         raise HrliError("hrli play needs DOMAIN PROBLEM TASK, or --templates JSON")
     return int(
         main_play(
-            domain,
-            problem,
-            task,
+            robot,
+            human,
+            documents=documents,
+            source=source,
+            title=title,
             port=args.port,
             host=args.host,
             open_browser=not args.no_browser,

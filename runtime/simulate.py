@@ -1,8 +1,8 @@
 """One interaction between the adaptive robot and the simulated human.
 
-The robot tracks the game of its own file (``objective: robot``), picks its
-moves with :class:`~hrli.runtime.robot.Robot` and watches the human with a
-:class:`~hrli.runtime.feedback.FeedbackMonitor`; the simulated human tracks
+The robot is a :class:`~hrli.runtime.controller.Controller` on its own file
+(``objective: robot``): it picks its moves from Π_r and watches the human
+against Π_h; the simulated human tracks
 its own file (``objective: human``, same state graph) and picks its moves
 with :class:`~hrli.runtime.human.SimulatedHuman`.  The two files talk only
 through action names, as a robot and a person would: each side advances its
@@ -15,18 +15,16 @@ data (:class:`GoalSpec`, :class:`SoupSpec`), never hard-wired here.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
-import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import IO, Any, Protocol
 
 from hrli.errors import HrliError
-from hrli.fileio import write_text_atomic
 from hrli.runtime.controller import Controller
 from hrli.runtime.events import EventWriter, StepEvent
+from hrli.runtime.feedback import DEFAULT_LIVE_RULE
 from hrli.runtime.human import SimulatedHuman
 from hrli.runtime.readings import ACCEPTING, GoalSpec, SoupSpec
 from hrli.runtime.templates import Templates, action_words, load_templates
@@ -225,7 +223,7 @@ def simulate(
     human_goal: GoalSpec = ACCEPTING,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    live_rule: str = "every-skip",
+    live_rule: str = DEFAULT_LIVE_RULE,
 ) -> RunResult:
     """Run one interaction of at most ``max_moves`` moves (robot and human moves).
 
@@ -393,49 +391,10 @@ def format_trace(result: RunResult, templates: Templates | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-CompileFn = Callable[..., Any]
-
-
-def compile_to_file(
-    compile_fn: CompileFn, inputs: Sequence[str], objective: str, path: str
-) -> str:
-    """Run ``compile_fn(*inputs, objective=...)`` and write its JSON to ``path``.
-
-    ``inputs`` are the PDDL and task files (domain, problem, task);
-    ``compile_fn`` is the lead's ``hrli.driver.compile_files``: its result
-    has ``to_json()`` returning the document as a string or a dict.  The
-    file is written via a temporary file and a rename.
-    """
-    import json
-
-    result = compile_fn(*inputs, objective=objective)
-    doc = result.to_json() if hasattr(result, "to_json") else result
-    text = doc if isinstance(doc, str) else json.dumps(doc, sort_keys=True)
-    write_text_atomic(path, text)
-    return path
-
-
-def default_compile_fn() -> CompileFn:
-    """The lead's pipeline, imported only at the CLI boundary.
-
-    The runtime core never imports the compiler; this is what ``hrli
-    simulate``/``hrli experiment`` fall back to when no ``compile_fn`` is given.
-    """
-    try:
-        from hrli.driver import compile_files
-    except ImportError as exc:  # pragma: no cover - the driver ships with hrli
-        raise HrliError(f"cannot compile PDDL here (hrli.driver missing: {exc})") from None
-    return compile_files
-
-
-def _namespace_get(ns: argparse.Namespace, name: str, default: Any) -> Any:
-    value = getattr(ns, name, None)
-    return default if value is None else value
-
-
 def main_simulate(
-    *files: Any,
-    compile_fn: CompileFn | None = None,
+    robot: str | os.PathLike[str] | Templates,
+    human: str | os.PathLike[str] | Templates | None = None,
+    *,
     alpha: float = 0.05,
     seed: int = 0,
     max_moves: int = 200,
@@ -444,72 +403,27 @@ def main_simulate(
     feedback: bool = True,
     window: int | None = 100,
     log: str | None = None,
-    human: bool = True,
     soup: SoupSpec | None = None,
     progress: float = 0.0,
     human_progress: float = 0.0,
-    workdir: str | None = None,
+    note: str = "",
     stream: IO[str] | None = None,
 ) -> int:
-    """``hrli simulate FILE...``: run one interaction and print its trace.
+    """``hrli simulate``: run one interaction and print its trace; returns the exit code (0).
 
-    ``files`` are either PDDL domain + problem + task (any order, as
-    ``hrli compile`` takes them: both objectives are compiled with
-    ``compile_fn``, by default ``hrli.driver.compile_files``) or one or two
-    compiled templates files (robot's, then human's).  A single
-    ``argparse.Namespace`` (``files``, ``alpha``, ``seed``, ``comply``,
-    ``max_moves``, ``non_adaptive``, ``no_feedback``, ``log``, optionally
-    ``window``, ``progress``, ``human_progress``) is accepted as well.
-    If the task has no human formula, the human acts uniformly at random
-    (a note says so).  Returns the exit code (0).
+    ``robot``/``human`` are compiled templates (files or loaded): the
+    runtime reads only templates, so the command line compiles PDDL through
+    hrli's driver and hands them over.  Without ``human`` the human acts
+    uniformly at random (a note says so, unless ``note`` says why already).
     """
-    if len(files) == 1 and isinstance(files[0], argparse.Namespace):
-        ns = files[0]
-        return main_simulate(
-            *ns.files,
-            compile_fn=compile_fn or getattr(ns, "compile_fn", None),
-            alpha=_namespace_get(ns, "alpha", alpha),
-            seed=_namespace_get(ns, "seed", seed),
-            max_moves=_namespace_get(ns, "max_moves", max_moves),
-            comply=_namespace_get(ns, "comply", comply),
-            adaptive=not getattr(ns, "non_adaptive", False),
-            feedback=not getattr(ns, "no_feedback", False),
-            window=_namespace_get(ns, "window", window),
-            log=getattr(ns, "log", None),
-            progress=_namespace_get(ns, "progress", progress),
-            human_progress=_namespace_get(ns, "human_progress", human_progress),
-            stream=stream,
-        )
-    paths = [os.fspath(f) for f in files]
-    if not paths:
-        raise HrliError("hrli simulate needs domain.pddl problem.pddl task.ltl, or templates JSON")
     out = stream if stream is not None else sys.stdout
-    note = ""
-    with tempfile.TemporaryDirectory(prefix="hrli-sim-") as tmp:
-        if all(p.endswith(".json") for p in paths):
-            if len(paths) > 2:
-                raise HrliError("give at most two templates files: the robot's, then the human's")
-            rf: str = paths[0]
-            hf: str | None = paths[1] if len(paths) == 2 else None
-            if hf is None:
-                note = "# no human templates file: the human acts uniformly at random\n"
-        else:
-            fn = compile_fn or default_compile_fn()
-            where = workdir or tmp
-            stem = os.path.splitext(os.path.basename(paths[-1]))[0]
-            rf = compile_to_file(fn, paths, "robot", os.path.join(where, f"{stem}.robot.json"))
-            hf = None
-            if human:
-                try:
-                    hf = compile_to_file(fn, paths, "human",
-                                         os.path.join(where, f"{stem}.human.json"))
-                except HrliError as exc:
-                    note = f"# the human acts uniformly at random ({exc})\n"
-        rt = _load(rf)
-        result = simulate(
-            rt, hf, alpha=alpha, seed=seed, max_moves=max_moves, comply=comply,
-            adaptive=adaptive, feedback=feedback, window=window, log=log, soup=soup,
-            progress=progress, human_progress=human_progress,
-        )
-        out.write(note + format_trace(result, rt))
+    if human is None and not note:
+        note = "# no human templates: the human acts uniformly at random\n"
+    rt = _load(robot)
+    result = simulate(
+        rt, human, alpha=alpha, seed=seed, max_moves=max_moves, comply=comply,
+        adaptive=adaptive, feedback=feedback, window=window, log=log, soup=soup,
+        progress=progress, human_progress=human_progress,
+    )
+    out.write(note + format_trace(result, rt))
     return 0

@@ -121,7 +121,7 @@ def test_play_gridworld_by_clicking(browser: Any, tmp_path: Path) -> None:
     robot_json, human_json = write_tiny_grid(tmp_path)
     logs = tmp_path / "logs"
     session = build_session(
-        None, None, None, templates_json=robot_json, human_json=human_json,
+        templates_json=robot_json, human_json=human_json,
         log_dir=str(logs), participant="browser", seed=5, alpha=0.2, robot_delay=0.1,
     )
     errors: list[str] = []
@@ -204,7 +204,7 @@ def test_play_gridworld_by_clicking(browser: Any, tmp_path: Path) -> None:
                     reason="set HRLI_UPDATE_SCREENSHOT=1 to refresh docs/play-gridworld.png")
 def test_screenshot_of_the_gridworld(browser: Any, compiled_gridworld: tuple[str, str]) -> None:
     files = compiled_gridworld
-    session = build_session(None, None, None, templates_json=files[0], human_json=files[1],
+    session = build_session(templates_json=files[0], human_json=files[1],
                             seed=2, alpha=0.05, robot_delay=0.05)
     with Served(session, "gridworld") as served:
         page = browser.new_page(viewport={"width": 1040, "height": 760})
@@ -230,7 +230,7 @@ def test_play_overcooked_kitchen_by_clicking(
 ) -> None:
     robot_json, _ = compile_domain("overcooked", "problem-small.pddl", "task-compatible.ltl")
     logs = tmp_path / "logs"
-    session = build_session(None, None, None, templates_json=str(robot_json), log_dir=str(logs),
+    session = build_session(templates_json=str(robot_json), log_dir=str(logs),
                             participant="cook", seed=3, robot_delay=0.05)
     with Served(session, "overcooked") as served:
         page = browser.new_page(viewport={"width": 1100, "height": 800})

@@ -34,7 +34,7 @@ from hrli.runtime.play.app import default_hosts, machine_names, server_url  # no
 @pytest.fixture()
 def client(tmp_path: Path) -> Iterator[tuple[TestClient, str]]:
     robot_json, _ = write_tiny_grid(tmp_path)
-    session = build_session(None, None, None, templates_json=robot_json, robot_delay=0.0)
+    session = build_session(templates_json=robot_json, robot_delay=0.0)
     app = create_app(session, allowed_hosts=["testserver"])
     yield TestClient(app, raise_server_exceptions=False), app.state.play.token
     session.close()
@@ -107,7 +107,7 @@ def test_a_wildcard_bind_keeps_the_host_check(tmp_path: Path) -> None:
     assert {"127.0.0.1", "localhost", "[::1]", "play.lab.example"} <= set(hosts)
     assert machine_names() <= set(hosts)
     robot_json, _ = write_tiny_grid(tmp_path)
-    session = build_session(None, None, None, templates_json=robot_json, robot_delay=0.0)
+    session = build_session(templates_json=robot_json, robot_delay=0.0)
     try:
         app = create_app(session, allowed_hosts=hosts)
         c = TestClient(app, base_url="http://play.lab.example")
@@ -128,4 +128,4 @@ def test_robot_delay_nan_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert "--robot-delay: must be a finite number" in capsys.readouterr().err
     for bad in (float("nan"), float("inf"), -1.0):
         with pytest.raises(HrliError, match="robot's delay"):
-            build_session(None, None, None, templates_json=robot_json, robot_delay=bad)
+            build_session(templates_json=robot_json, robot_delay=bad)
