@@ -387,7 +387,7 @@ def _distances(t: Templates, c: int) -> list[float]:
     coop = t.cooperative
     pri = t.priority
     preds: list[list[int]] = [[] for _ in range(n)]
-    for a, b in zip(t.source.tolist(), t.target.tolist(), strict=True):
+    for a, b in zip(list(t.source), t.target.tolist(), strict=True):
         if coop[a] and coop[b]:
             preds[b].append(a)
     frontier = [v for v in range(n) if coop[v] and pri[v] % 2 == 0 and pri[v] > c]
