@@ -390,6 +390,17 @@ def _runs_table(rows: Sequence[RunRow]) -> str:
 TIMESERIES_COLUMNS = ("robot", "human", "both", "feedback")
 
 
+def require_figures() -> None:
+    """The figures need matplotlib, the ``experiments`` extra: say so, naming the extra."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise HrliError(
+            "the figures need the 'experiments' extra (matplotlib): "
+            "pip install 'hrli[experiments]'"
+        ) from None
+
+
 def timeseries_table(rows: Sequence[RunRow]) -> str:
     """``timeseries.csv``: per scenario, variant, α and sampled move, mean and sd over runs."""
     groups: dict[tuple[str, int, float], list[RunRow]] = {}
@@ -592,6 +603,8 @@ def main_experiment(
         raise HrliError("every alpha must lie in [0, 1]")
     if workers is not None and workers < 1:
         raise HrliError(f"--workers must be at least 1, not {workers}")
+    if figures:
+        require_figures()  # before the runs, not after them
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if log is None:

@@ -355,7 +355,9 @@ def plot_replay(report: ReplayReport, path: str) -> str:
     import io
     from pathlib import Path
 
-    from hrli.runtime.experiment import RunRow, Scenario, timeseries_table
+    from hrli.runtime.experiment import RunRow, Scenario, require_figures, timeseries_table
+
+    require_figures()
     from hrli.runtime.plots import scenario_figure
     from hrli.runtime.readings import Recipe
 

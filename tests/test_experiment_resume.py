@@ -174,3 +174,15 @@ def test_sigint_to_a_child_keeps_finished_runs_and_resume_finishes(tmp_path: Pat
     assert len(again.played) == 28 - len(kept)
     for name in OUTPUTS:
         assert (out / name).read_bytes() == (reference / name).read_bytes(), name
+
+
+def test_without_matplotlib_the_extra_is_named_before_any_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib now fails
+    played = StopAfter(10_000)
+    with open(tmp_path / "log.txt", "a") as log, pytest.raises(HrliError) as info:
+        main_experiment("toy", tmp_path / "out", files=_files(tmp_path), table=TABLE,
+                        log=log, runner=played, workers=1, **SETTINGS)
+    assert "pip install 'hrli[experiments]'" in str(info.value)
+    assert played.played == []
