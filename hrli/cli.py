@@ -381,9 +381,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip", "lasso"),
+        choices=("every-skip", "repeat-skip", "lasso", "progress"),
         help="when skipping a live group counts as a violation (docs/runtime.md; "
-        "default: every-skip)",
+        "default: every-skip, the paper's reading)",
     )
     p.add_argument("--events", action="store_true",
                    help="also write each run's per-move event log to DIR/events/ (with the "
