@@ -668,26 +668,46 @@ def load_pddl(
 
     Accepts one file holding both ``define`` forms, or a domain file and a
     problem file in either order (each file's content decides what it is).
-    Runs :func:`hrli.compiler.pddl_check.check` on the pair, which raises
-    :class:`PDDLSemanticError` on the first error.  Sloppiness of the kind
-    found in IPC files (docs/pddl.md) is reported as :class:`PDDLWarning`:
-    to ``on_warning`` if given (a CLI prints ``str(warning)``), else through
-    :mod:`warnings`; ``strict=True`` makes it an error.  An unreadable file is
-    an :class:`HrliError` naming the file.
+    See :func:`load_pddl_texts`; an unreadable file is an
+    :class:`HrliError` naming the file.
     """
     if not 1 <= len(paths) <= 2:
         raise HrliError(
             f"expected a domain and a problem file (one or two paths), got {len(paths)}"
         )
-    texts = {path: _read(path) for path in dict.fromkeys(paths)}
+    return load_pddl_texts(
+        [(path, _read(path)) for path in dict.fromkeys(paths)],
+        strict=strict,
+        on_warning=on_warning,
+    )
+
+
+def load_pddl_texts(
+    texts: Iterable[tuple[str, str]],
+    *,
+    strict: bool = False,
+    on_warning: Callable[[PDDLWarning], None] | None = None,
+) -> tuple[Domain, Problem]:
+    """Parse and check a domain and a problem given as ``(name, text)`` pairs.
+
+    One text may hold both ``define`` forms; ``name`` is what messages call
+    the text (a path, or ``<domain>``).  Runs
+    :func:`hrli.compiler.pddl_check.check` on the pair, which raises
+    :class:`PDDLSemanticError` on the first error.  Sloppiness of the kind
+    found in IPC files (docs/pddl.md) is reported as :class:`PDDLWarning`:
+    to ``on_warning`` if given (a CLI prints ``str(warning)``), else through
+    :mod:`warnings`; ``strict=True`` makes it an error.  Input nested too
+    deeply to parse is a syntax error at its deepest point.
+    """
+    sources = dict(texts)
     try:
-        return _load(texts, strict, on_warning)
+        return _load(sources, strict, on_warning)
     except RecursionError:
         from hrli.textfile import nesting_error
 
-        # The deepest file is the one that was too deep to recurse through.
-        path = max(texts, key=lambda p: _depth(texts[p]))
-        raise nesting_error(texts[path], path, "PDDL", ";", PDDLSyntaxError) from None
+        # The deepest text is the one that was too deep to recurse through.
+        path = max(sources, key=lambda p: _depth(sources[p]))
+        raise nesting_error(sources[path], path, "PDDL", ";", PDDLSyntaxError) from None
 
 
 def _depth(text: str) -> int:

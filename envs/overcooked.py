@@ -550,7 +550,8 @@ def run_result(ctrl: Controller, bridge: OvercookedBridge, soup: Any, alpha: flo
         d = served.get(move.step)
         s_robot = s_human = None
         if d is not None and soup is not None:
-            s_robot, s_human = soup.robot.accepts(d.onions), soup.human.accepts(d.onions)
+            s_robot = soup.meets("robot", d.onions, rec.robot_goal)
+            s_human = soup.meets("human", d.onions, rec.human_goal)
             result.soups.append(Soup(move.step, d.onions, s_robot, s_human))
         fb = move.feedback
         record = fb.record if fb is not None else None

@@ -204,7 +204,7 @@ def _hud(run: Any) -> list[dict[str, Any]]:
 
 def cmd_experiment_layout(args: argparse.Namespace) -> int:
     """``hrli experiment overcooked --layout NAME``: Section V's protocol in the simulator."""
-    from hrli.driver import compile_files
+    from hrli.driver import save_pair
     from hrli.envs.overcooked import EnvironmentRunner
     from hrli.runtime.experiment import EXPERIMENTS, Scenario, main_experiment
 
@@ -233,7 +233,7 @@ def cmd_experiment_layout(args: argparse.Namespace) -> int:
             kwargs[key] = value
     runner = EnvironmentRunner(tuple(m.layout.grid), tuple(sorted(m.layout.params.items())))
     main_experiment(
-        "overcooked", out, compile_fn=compile_files, root="/",
+        "overcooked", out, compile_fn=save_pair, root="/",
         table={"overcooked": scenarios}, runner=runner, **kwargs,
     )
     return EXIT_OK

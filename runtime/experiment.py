@@ -11,9 +11,10 @@ simulated (hrli.runtime.simulate) until ``soups`` soups are delivered or
   so it runs once per seed).
 
 What a scenario *is* (its files, what a soup or a goal is, the recipes) is
-data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: pass
-``compile_fn`` (the CLI passes ``hrli.driver.compile_files``) or already compiled
-``files``.
+data in :data:`EXPERIMENTS`, not code.  Compilation is the caller's: the
+runtime reads only templates, so ``hrli experiment`` passes ``compile_fn``
+(hrli's driver compiling both objectives from one grounding) or already
+compiled ``files``.
 
 Outputs, in ``out_dir``: ``runs.csv`` (one row per run) and ``series.csv``
 (each run's metrics every ``stride`` moves), both appended run by run so an
@@ -52,16 +53,18 @@ from hrli.runtime import runlog
 from hrli.runtime.feedback import DEFAULT_LIVE_RULE
 from hrli.runtime.readings import GoalSpec, Recipe, SoupSpec
 from hrli.runtime.simulate import (
-    CompileFn,
     RunResult,
     SoupsDelivered,
-    compile_to_file,
-    default_compile_fn,
     simulate,
 )
 
 ALPHAS: tuple[float, ...] = tuple(round(0.01 * i, 2) for i in range(11))
 VARIANTS = ("adaptive", "non-adaptive", "no-feedback")
+
+
+#: ``compile_fn(inputs, robot_path, human_path)``: compile a scenario's (domain, problem,
+#: task) files into the robot's and the human's templates files (the CLI passes hrli's driver).
+CompileFn = Callable[[Sequence[str], str, str], object]
 
 
 def default_workers() -> int:
@@ -143,20 +146,6 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
         _overcooked("compatible", Recipe(">=", 2), Recipe("<=", 2)),
     ),
 }
-
-
-def scenario_for_task(task: str | os.PathLike[str]) -> Scenario | None:
-    """The scenario whose task file ``task`` is, wherever the domains live.
-
-    Matched on the domain directory and file name (``overcooked/task-compatible.ltl``),
-    so the bundled files and a copy made with ``hrli examples`` are both recognised.
-    """
-    tail = Path(os.path.realpath(task)).parts[-2:]
-    for scenarios in EXPERIMENTS.values():
-        for scen in scenarios:
-            if Path(scen.task).parts[-2:] == tail:
-                return scen
-    return None
 
 
 # ------------------------------------------------------------------ jobs
@@ -474,8 +463,9 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
     (default ``paper``, :data:`PRESETS`), or with ``ns.resume`` from the
     interrupted experiment's ``experiment.json``; a setting given explicitly
     that disagrees with the recorded one is an error.  Other attributes:
-    ``out``, ``workers``, ``events``, ``compile_fn``, ``root`` (the
-    directory of the domains; the CLI passes the bundled one).
+    ``out``, ``workers``, ``events``, ``compile_fn`` (see :data:`CompileFn`;
+    the CLI passes hrli's driver), ``root`` (the directory of the domains;
+    the CLI passes the bundled one).
     """
     out = Path(getattr(ns, "out", None) or "results")
     given = {k: getattr(ns, k) for k in SETTINGS if getattr(ns, k, None) is not None}
@@ -487,7 +477,7 @@ def main_experiment_cli(ns: argparse.Namespace) -> int:
         _agree(out, given, settings)
     else:
         settings = {**PRESETS["paper"], **given}
-    compile_fn = getattr(ns, "compile_fn", None) or default_compile_fn()
+    compile_fn = getattr(ns, "compile_fn", None)
     main_experiment(
         ns.name,
         out,
@@ -566,7 +556,7 @@ def main_experiment(
     """Run experiment ``name`` ("gridworld" or "overcooked") and write CSV and figures.
 
     ``files`` maps a scenario name to its compiled (robot, human) JSON files;
-    scenarios missing from it are compiled with ``compile_fn`` (into a
+    scenarios missing from it are compiled with ``compile_fn`` (:data:`CompileFn`, into a
     temporary directory, or ``out_dir/compiled`` with ``events``).
     ``workers`` processes play the runs (default: the cores available,
     :func:`default_workers`; 1 runs in-process).  Every finished run is
@@ -738,17 +728,11 @@ def _compiled(
                 f"scenario {scen.name!r}: to compile it, give root, the directory of the domains"
             )
         base = Path(root)
-        paths = []
-        for objective in ("robot", "human"):
-            target = where / f"{name}-{scen.name}.{objective}.json"
-            print(f"compiling {scen.name} ({objective}) ...", file=log)
-            compile_to_file(
-                compile_fn,
-                [str(base / scen.domain), str(base / scen.problem), str(base / scen.task)],
-                objective,
-                str(target),
-            )
-            paths.append(str(target))
+        paths = [str(where / f"{name}-{scen.name}.{objective}.json")
+                 for objective in ("robot", "human")]
+        print(f"compiling {scen.name} (the robot's and the human's task) ...", file=log)
+        compile_fn([str(base / scen.domain), str(base / scen.problem), str(base / scen.task)],
+                   paths[0], paths[1])
         compiled[scen.name] = (paths[0], paths[1])
     return compiled
 
