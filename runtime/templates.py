@@ -243,7 +243,8 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         )
     else:
         path = os.fspath(source)
-        if is_array_file(path):
+        # isfile first: opening a FIFO to look at its first bytes would block.
+        if os.path.isfile(path) and is_array_file(path):
             try:
                 header, arrays = read_array_file(path)
             except HrliError as exc:

@@ -10,6 +10,7 @@ turns vertex ids into positions.  A malformed file raises
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -91,7 +92,8 @@ class VerifierInput:
 
 def load_templates(path: str) -> VerifierInput:
     """Read and validate a templates file (JSON or binary); see :func:`parse_templates`."""
-    if is_array_file(path):
+    # isfile first: opening a FIFO to look at its first bytes would block.
+    if os.path.isfile(path) and is_array_file(path):
         try:
             header, arrays = read_array_file(path)
         except HrliError as exc:
