@@ -510,13 +510,17 @@ def load_task(path: str, domain: Domain, problem: Problem) -> Task:
     """Read, parse and check the task file at ``path``."""
     from hrli.textfile import read_source
 
-    text = read_source(path, "task file", TaskError)
+    return load_task_text(read_source(path, "task file", TaskError), path, domain, problem)
+
+
+def load_task_text(text: str, file: str, domain: Domain, problem: Problem) -> Task:
+    """:func:`parse_task`, with input nested too deeply reported at its deepest point."""
     try:
-        return parse_task(text, path, domain, problem)
+        return parse_task(text, file, domain, problem)
     except RecursionError:
         from hrli.textfile import nesting_error
 
-        raise nesting_error(text, path, "task", "#", TaskError) from None
+        raise nesting_error(text, file, "task", "#", TaskError) from None
 
 
 def _clip(text: str) -> str:

@@ -52,7 +52,7 @@ def add_parsers(sub: Any) -> None:
     r.add_argument("--moves", type=int, default=500, help="hrli moves, robot and human (500)")
     r.add_argument("--soups", type=int, help="stop after this many soups")
     r.add_argument("--alpha", type=float, default=0.05, help="feedback threshold α (0.05)")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=int, default=0, help="seed of the robot's and human's choices")
     r.add_argument(
         "--human",
         choices=("template", "uniform"),
@@ -204,7 +204,7 @@ def _hud(run: Any) -> list[dict[str, Any]]:
 
 def cmd_experiment_layout(args: argparse.Namespace) -> int:
     """``hrli experiment overcooked --layout NAME``: Section V's protocol in the simulator."""
-    from hrli.driver import compile_files
+    from hrli.driver import save_pair
     from hrli.envs.overcooked import EnvironmentRunner
     from hrli.runtime.experiment import EXPERIMENTS, Scenario, main_experiment
 
@@ -233,7 +233,7 @@ def cmd_experiment_layout(args: argparse.Namespace) -> int:
             kwargs[key] = value
     runner = EnvironmentRunner(tuple(m.layout.grid), tuple(sorted(m.layout.params.items())))
     main_experiment(
-        "overcooked", out, compile_fn=compile_files, root="/",
+        "overcooked", out, compile_fn=save_pair, root="/",
         table={"overcooked": scenarios}, runner=runner, **kwargs,
     )
     return EXIT_OK

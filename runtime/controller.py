@@ -31,7 +31,13 @@ from dataclasses import dataclass, field
 from typing import Any, overload
 
 from hrli.errors import suggest
-from hrli.runtime.feedback import NO_FEEDBACK, Feedback, FeedbackMonitor, Violation
+from hrli.runtime.feedback import (
+    DEFAULT_LIVE_RULE,
+    NO_FEEDBACK,
+    Feedback,
+    FeedbackMonitor,
+    Violation,
+)
 from hrli.runtime.robot import Robot
 from hrli.runtime.templates import HUMAN, PLAYERS, ROBOT, Templates, action_words, load_templates
 from hrli.runtime.tracker import ActionNotAvailable, Tracker
@@ -183,7 +189,7 @@ class Controller:
         alpha: float = 0.05,
         seed: int | str | None = None,
         window: int | None = 100,
-        live_rule: str = "every-skip",
+        live_rule: str = DEFAULT_LIVE_RULE,
         feedback: bool = True,
         adaptive: bool = True,
         progress: float = 0.0,
@@ -474,13 +480,17 @@ class Controller:
         actions Π_r allows here; outside the cooperative region, from the
         first non-empty fallback tier of hrli.runtime.robot.
         """
+        return self.robot_move().action
+
+    def robot_move(self) -> Move:
+        """:meth:`robot`, returning the whole :class:`Move` (tier, vertices, states)."""
         if self._tracker.owner != ROBOT:
             raise NotYourTurn(
                 f"it is the human's turn, not the robot's (the human can: "
                 f"{', '.join(self.available()) or 'nothing'})"
             )
         choice = self._robot.choose(self._tracker.vertex)
-        return self.step_edge(choice.edge, tier=choice.tier).action
+        return self.step_edge(choice.edge, tier=choice.tier)
 
     def step_edge(self, edge: int, *, tier: int = 1) -> Move:
         """Take edge ``edge`` (an edge id of the file) for the player to move; returns the move.

@@ -106,7 +106,7 @@ class StepEvent:
         that re-checks them.  ``robot_goal``/``human_goal`` are the goal
         readings of the reached vertex, ``soup`` the domain's soup reading (its
         ``read(atoms)`` gives the onions of a soup delivered by the move, and
-        ``robot``/``human`` the recipes), ``atoms`` whether to record the
+        ``robot``/``human`` the recipes, or the goals without them), ``atoms`` whether to record the
         reached state's atoms.
         """
         fb = move.feedback.record if move.feedback is not None else None
@@ -134,10 +134,10 @@ class StepEvent:
             robot_goal=robot_goal,
             human_goal=human_goal,
             soup=onions,
-            soup_robot=soup.robot.accepts(onions) if soup is not None and onions is not None
-            else None,
-            soup_human=soup.human.accepts(onions) if soup is not None and onions is not None
-            else None,
+            soup_robot=soup.meets("robot", onions, robot_goal)
+            if soup is not None and onions is not None else None,
+            soup_human=soup.meets("human", onions, human_goal)
+            if soup is not None and onions is not None else None,
             atoms=tuple(reached) if atoms else None,
         )
 

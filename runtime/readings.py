@@ -102,23 +102,37 @@ class Recipe:
 
 @dataclass(frozen=True)
 class SoupSpec:
-    """How a delivered soup shows in a state: an atom ``(predicate obj)``.
+    """How a delivered soup shows in a state, and the recipes it is judged by.
 
-    The Overcooked model records the last delivered soup as ``(delivered oK)``,
-    true exactly in the state right after a delivery; ``number`` extracts K
-    from the object name.
+    A delivery is an atom ``(predicate obj)``: the Overcooked model records
+    the last delivered soup as ``(delivered oK)``, true exactly in the state
+    right after a delivery; ``number`` extracts K from the object name.
+    Without a recipe for a player (None), a soup meets that player's task
+    when the delivering move reaches a goal of the task (:class:`GoalSpec`):
+    for the tasks ``G F (delivered(oK) | …)`` the same judgement, read from
+    the templates instead of written down a second time (``hrli play``
+    judges soups this way, whatever the task file is called).
     """
 
-    robot: Recipe
-    human: Recipe
+    robot: Recipe | None = None
+    human: Recipe | None = None
     predicate: str = "delivered"
     number: str = r"o(\d+)"
 
-    def to_json(self) -> dict[str, str]:
+    def meets(self, player: str, onions: int, goal: bool) -> bool:
+        """Does a soup of ``onions`` meet ``player``'s recipe (its task's goal without one)?"""
+        recipe = self.robot if player == "robot" else self.human
+        return recipe.accepts(onions) if recipe is not None else goal
+
+    def to_json(self) -> dict[str, str | None]:
         """The reading as a log header records it (``hrli.runtime.replay`` reads it back)."""
+
+        def text(r: Recipe | None) -> str | None:
+            return None if r is None else f"{r.op}{r.onions}"
+
         return {
-            "robot": f"{self.robot.op}{self.robot.onions}",
-            "human": f"{self.human.op}{self.human.onions}",
+            "robot": text(self.robot),
+            "human": text(self.human),
             "predicate": self.predicate,
             "number": self.number,
         }
@@ -127,15 +141,17 @@ class SoupSpec:
     def from_json(cls, doc: Mapping[str, Any]) -> SoupSpec:
         """Inverse of :meth:`to_json`; raises ValueError/KeyError/TypeError on a bad record."""
 
-        def recipe(text: str) -> Recipe:
-            m = re.fullmatch(r"(==|>=|<=)(\d+)", text)
+        def recipe(text: Any) -> Recipe | None:
+            if text is None:
+                return None
+            m = re.fullmatch(r"(==|>=|<=)(\d+)", str(text))
             if m is None:
                 raise ValueError(f"recipe {text!r} is not ==K, >=K or <=K")
             return Recipe(m.group(1), int(m.group(2)))
 
         number = str(doc["number"])
         re.compile(number)
-        return cls(recipe(str(doc["robot"])), recipe(str(doc["human"])),
+        return cls(recipe(doc["robot"]), recipe(doc["human"]),
                    predicate=str(doc["predicate"]), number=number)
 
     def read(self, atoms: tuple[str, ...]) -> int | None:
@@ -146,3 +162,7 @@ class SoupSpec:
             if m:
                 return int(m.group(1))
         return None
+
+
+#: Deliveries read from ``(delivered oK)`` atoms and judged by each task's goals (no recipes).
+DELIVERIES: SoupSpec = SoupSpec()

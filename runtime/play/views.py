@@ -509,11 +509,13 @@ def progress_panel(session: PlaySession) -> str:
         soups = ", ".join(
             f"{n}× {k} onion{'s' if k != 1 else ''}" for k, n in sorted(p.soups.items())
         )
-        if session.soup is not None:
-            soups += (
-                f" — robot's recipe {session.soup.robot} met {p.soups_robot}×, "
-                f"yours {session.soup.human} met {p.soups_human}×"
-            )
+        spec = session.soup
+        if spec is not None:
+            robot = f"robot's recipe {spec.robot}" if spec.robot else "robot's task"
+            yours = f"yours {spec.human}" if spec.human else "your task"
+            soups += f" — {robot} met {p.soups_robot}×"
+            if spec.human is not None or session.ht is not None:
+                soups += f", {yours} met {p.soups_human}×"
         rows.append(f"<tr><th>soups</th><td>{escape(soups)}</td></tr>")
     freq = session.controller.frequency
     state = "on" if session.controller.feedback_on else "off"
