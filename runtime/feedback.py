@@ -69,6 +69,7 @@ edges at ``v`` ("please do not C").
 
 from __future__ import annotations
 
+import operator
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -337,9 +338,16 @@ class FeedbackMonitor:
         """Observe a move along ``edge`` (either player); returns its Π_h violations.
 
         For a human move this updates the frequency and the mode, which take
-        effect from the next :meth:`advise` on.
+        effect from the next :meth:`advise` on.  ``edge`` must be an edge id of
+        the file (TypeError/ValueError otherwise, before anything changes).
         """
         t = self.t
+        try:
+            edge = operator.index(edge)
+        except TypeError:
+            raise TypeError(f"record() takes an edge id (an integer), not {edge!r}") from None
+        if not 0 <= edge < t.n_edges:
+            raise ValueError(f"edge {edge} is not an edge of the file (it has {t.n_edges})")
         v = int(t.source[edge])
         found: list[Violation] = []
         if int(t.owner[v]) == HUMAN:

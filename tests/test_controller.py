@@ -163,3 +163,15 @@ def test_controller_needs_the_robots_file(tmp_path: Path) -> None:
     human = hrli.compile(*map(str, grid), objective="human")
     with pytest.raises(hrli.HrliError, match="objective 'robot'"):
         hrli.Controller(hrli.load(json.loads(human.to_json(timings=False))))
+
+
+def test_monitor_record_refuses_what_is_not_an_edge(templates: Any) -> None:
+    # record(None) used to fail deep inside numpy with a bare TypeError
+    from hrli.runtime.feedback import FeedbackMonitor
+
+    monitor = FeedbackMonitor(templates, 0.05)
+    with pytest.raises(TypeError, match="edge id"):
+        monitor.record(None)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="not an edge"):
+        monitor.record(templates.n_edges)
+    assert monitor.human_moves == 0 and monitor.frequency == 0.0
