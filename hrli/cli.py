@@ -1050,6 +1050,22 @@ def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
         )
 
 
+#: Seconds the command may take to unwind after Ctrl-C or SIGTERM.
+_UNWIND_SECONDS = 3.0
+
+
+def _exit_now(exc: BaseException | None) -> None:
+    """Leave at once, with the exit code of the signal, killing Spot's child first."""
+    code = 128 + exc.signum if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+    automaton = sys.modules.get("hrli.compiler.automaton")
+    if automaton is not None:
+        automaton._kill_all()
+    what = "terminated" if isinstance(exc, Terminated) else "interrupted"
+    print(f"hrli: {what} (the command did not stop in time)", file=sys.stderr)
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
     """Run the command on a thread with a large stack and a high recursion limit.
 
@@ -1084,11 +1100,19 @@ def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Names
     try:
         # Waiting on an Event, not on join(): an exception that interrupts
         # Thread.join can leave the thread reported dead while it runs.
+        deadline: float | None = None
+        pending: BaseException | None = None
         while not done.is_set():
             try:
                 done.wait(0.25)
             except (KeyboardInterrupt, Terminated) as exc:
                 _raise_in(worker, type(exc))
+                pending = exc
+                deadline = time.monotonic() + _UNWIND_SECONDS
+            if deadline is not None and time.monotonic() > deadline and not done.is_set():
+                # The command is blocked in a system call (a FIFO, a lock) and
+                # cannot see the exception: end the process as the signal would.
+                _exit_now(pending)
         worker.join()
     finally:
         sys.setrecursionlimit(previous_limit)

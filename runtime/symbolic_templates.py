@@ -215,6 +215,8 @@ def is_symbolic_file(head: bytes) -> bool:
 
 def is_symbolic_path(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` names a symbolic templates file (by its first bytes)."""
+    if not os.path.isfile(path):
+        return False  # opening a FIFO would block; the ordinary loader refuses it
     try:
         with open(path, "rb") as f:
             return is_symbolic_file(f.read(4096))

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrli.errors import HrliError, TemplateFileError, parse_json
-from hrli.fileio import is_array_file, read_array_file
+from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
+from hrli.fileio import is_array_file, read_array_file, read_regular
 
 __all__ = ["LiveGroupSpec", "TemplateSpec", "VerifierInput", "load_templates", "parse_templates"]
 
@@ -100,12 +100,14 @@ def load_templates(path: str) -> VerifierInput:
             raise TemplateFileError(str(exc)) from None
         return parse_binary(header, arrays, path)
     try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except OSError as exc:
-        raise TemplateFileError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+        data = read_regular(path, what="templates file")  # not /dev/zero, not a FIFO
+    except HrliError as exc:
+        raise TemplateFileError(str(exc)) from None
+    try:
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise TemplateFileError(f"{path}: not UTF-8 text: {exc.reason}") from None
+        pos, _ = byte_position(str(path), data, exc.start)
+        raise TemplateFileError(f"{pos}: not UTF-8 text: {exc.reason}") from None
     doc = parse_json(text, str(path), TemplateFileError)
     return parse_templates(doc, path)
 

@@ -8,6 +8,11 @@ traceback only with ``--debug``), Ctrl-C exits 130, SIGTERM 143.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -69,3 +74,31 @@ def test_ctrl_c_during_grounding_exits_130(
     assert main(["compile", *files, "-o", out]) == EXIT_INTERRUPTED == 130
     assert not Path(out).exists()
     assert "interrupted: 10 states found" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_command_blocked_in_a_system_call_still_ends_on_a_signal(
+    sig: signal.Signals, code: int, tmp_path: Path
+) -> None:
+    # Writing to a FIFO nobody reads blocks in open(); the command runs on its
+    # own thread, which cannot see the exception, so hrli must end by itself.
+    game = tmp_path / "g.pg"
+    game.write_text("parity 1;\n0 2 0 1;\n1 3 1 0;\n")
+    fifo = tmp_path / "out.fifo"
+    os.mkfifo(fifo)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hrli", "solve", str(game), "-o", str(fifo)],
+        stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        time.sleep(2.0)
+        assert proc.poll() is None
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == code, err
+    assert "did not stop in time" in err and "Traceback" not in err
