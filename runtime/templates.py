@@ -97,7 +97,7 @@ class Templates:
     vertex_name: Sequence[str | None]
     initial: int
     # edges (ids = positions)
-    source: Sequence[int] | IntArray
+    source: IntArray
     target: IntArray
     action: Sequence[str | None]
     offsets: IntArray
@@ -704,25 +704,6 @@ class _Ints(Sequence[int]):
         return iter(self.values.tolist())
 
 
-class _EdgeSources(Sequence[int]):
-    """``source[e]`` of edges grouped by source, found in the offsets (no array per edge)."""
-
-    def __init__(self, offsets: IntArray, m: int) -> None:
-        self.offsets = offsets
-        self.m = m
-
-    def __len__(self) -> int:
-        return self.m
-
-    def __getitem__(self, e: Any) -> Any:
-        found = np.searchsorted(self.offsets, e, side="right") - 1
-        return int(found) if np.ndim(found) == 0 else found
-
-    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
-        degree: Any = np.diff(np.asarray(self.offsets, dtype=np.int64))
-        return np.repeat(np.arange(len(degree), dtype=dtype or np.int64), degree)
-
-
 class _Bits(Sequence[bool]):
     """A packed edge mask (bit ``e % 8`` of byte ``e // 8``), read one bit at a time."""
 
@@ -966,7 +947,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
     hits = np.flatnonzero(ids == init) if isinstance(init, int) else np.zeros(0, np.int64)
     if len(hits) != 1:
         raise ck.fail(f"`initial_vertex` refers to vertex id {init!r}, which does not exist")
-    source = _EdgeSources(offsets, m)
+    # Edge sources as an array (callers use numpy on it): 4 bytes an edge.
+    source: Any = np.repeat(np.arange(n, dtype=np.int32 if n < 2**31 else np.int64), degree)
 
     coop = _unpack(arr("winning_regions.cooperative", (n + 7) // 8), n)
     zero = _unpack(arr("winning_regions.zero_sum", (n + 7) // 8), n)

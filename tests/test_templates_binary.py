@@ -47,8 +47,8 @@ def grid_files(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, str]:
     from hrli.driver import compile_files
 
     result = compile_files(*GRID, progress=False)
-    result.write(js, binary=False, timings=False)
-    result.write(bn, binary=True, timings=False)
+    result.save(js, binary=False, timings=False)
+    result.save(bn, binary=True, timings=False)
     return js, bn
 
 
