@@ -215,6 +215,9 @@ def is_symbolic_file(head: bytes) -> bool:
 
 def is_symbolic_path(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` names a symbolic templates file (by its first bytes)."""
+    # isfile first: opening a FIFO to look at its first bytes would block.
+    if not os.path.isfile(path):
+        return False  # the ordinary loader reports what it is
     try:
         with open(path, "rb") as f:
             return is_symbolic_file(f.read(4096))

@@ -330,3 +330,14 @@ def test_count_is_exact_with_many_bdd_variables() -> None:
     assert b.count(u, b.cube(f"x{i}" for i in range(4))) == 6  # 3 of 4 on x0,x1 × x2 free
     everything = b.cube([*(f"x{i}" for i in range(4)), *(f"y{i}" for i in range(70))])
     assert b.count(u, everything) == 6 * 2**70  # exact beyond 2^53
+
+
+def test_symbolic_sniff_does_not_open_a_fifo(tmp_path: Path) -> None:
+    """Regression: telling a symbolic file by its first bytes must not block on a FIFO."""
+    import os
+
+    from hrli.runtime.symbolic_templates import is_symbolic_path
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert is_symbolic_path(fifo) is False
