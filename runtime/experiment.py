@@ -151,6 +151,8 @@ EXPERIMENTS: dict[str, tuple[Scenario, ...]] = {
 # ------------------------------------------------------------------ jobs
 @dataclass(frozen=True)
 class Job:
+    """One run to play: the scenario, its templates files, the variant, α, seed and settings."""
+
     scenario: Scenario
     robot_file: str
     human_file: str

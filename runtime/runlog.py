@@ -49,6 +49,7 @@ def cell(x: Any) -> str:
 
 
 def line(values: Iterable[Any]) -> str:
+    """One CSV line (with its line end) of ``values``, each through :func:`cell`."""
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([cell(x) for x in values])
     return buf.getvalue()
@@ -93,10 +94,12 @@ class RunLog:
 
     @property
     def runs_header(self) -> tuple[str, ...]:
+        """The columns of ``runs.csv``: the run's key, then its summary."""
         return (*RUN_KEY, *self.run_columns)
 
     # -------------------------------------------------------------- settings
     def read_config(self) -> dict[str, Any] | None:
+        """``experiment.json`` (name, settings, finished), or None when there is none."""
         try:
             data: dict[str, Any] = json.loads(self.config_path.read_text(encoding="utf-8"))
         except FileNotFoundError:
@@ -106,6 +109,7 @@ class RunLog:
         return data
 
     def write_config(self, config: Mapping[str, Any]) -> None:
+        """Replace ``experiment.json`` atomically."""
         write_text_atomic(self.config_path, json.dumps(config, indent=1, sort_keys=True) + "\n")
 
     # -------------------------------------------------------------- reading
@@ -159,6 +163,7 @@ class RunLog:
         self._runs.flush()
 
     def close(self) -> None:
+        """Close both tables (every line written is already flushed)."""
         for handle in (self._runs, self._series):
             if handle is not None:
                 handle.close()
