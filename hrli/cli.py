@@ -13,8 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -26,16 +28,38 @@ from hrli import __version__, progress
 from hrli.errors import HrliError
 
 if TYPE_CHECKING:
+    from hrli.driver import Compilation, CompileOptions, CompileResult
+    from hrli.runtime.templates import Templates
     from hrli.symbolic_result import SymbolicCompileResult
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` after an option's help, unless the help already says it.
+
+    Flags (default False) and options without a default (None) show nothing:
+    "default: None" would tell a reader nothing.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            "default" in text
+            or action.default in (None, False, argparse.SUPPRESS)
+            or not action.option_strings
+            or action.default == []
+        ):
+            return text
+        return text + " (default: %(default)s)"
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse exits 2 on usage errors, which is our user-error code already."""
 
 
-def _compile_arguments(p: argparse.ArgumentParser) -> None:
+def _compile_arguments(p: argparse.ArgumentParser, *, dump: bool = False) -> None:
+    """The flags of ``hrli compile``; ``hrli dump`` takes the files and every pipeline option."""
     p.add_argument(
         "files",
         nargs="+",
@@ -43,6 +67,9 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="domain.pddl and problem.pddl (or one file with both), then task.ltl; or a "
         "bundled domain name DOMAIN[:TASK][@PROBLEM] (see 'hrli examples --list')",
     )
+    _pipeline_arguments(p)
+    if dump:
+        return
     p.add_argument(
         "-o",
         "--output",
@@ -60,6 +87,31 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         help="print statistics as JSON on stdout (without a task file: explore the "
         "classical one-player state space)",
     )
+    p.add_argument(
+        "--format",
+        choices=("auto", "json", "binary"),
+        default="auto",
+        help="templates encoding (default auto: binary for a .bin output name, JSON "
+        "otherwise; without -o, binary beyond 2,000,000 edges)",
+    )
+    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
+    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave timings out of the JSON (byte-identical output across runs)",
+    )
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+    )
+
+
+def _pipeline_arguments(p: argparse.ArgumentParser, *, objective: bool = True) -> None:
+    """The options of every pipeline stage (hrli.driver.CompileOptions).
+
+    ``hrli compile`` and ``hrli dump`` choose the objective; ``simulate``,
+    ``play`` and ``experiment`` compile both.
+    """
     p.add_argument(
         "--dead-end",
         choices=("wait", "error", "lose"),
@@ -102,28 +154,17 @@ def _compile_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="time limit for Spot's LTL translation (default: 60)",
     )
+    if objective:
+        p.add_argument(
+            "--objective",
+            choices=("robot", "human"),
+            default="robot",
+            help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
+        )
     p.add_argument(
-        "--objective",
-        choices=("robot", "human"),
-        default="robot",
-        help="whose LTL formula to compile (human: roles swapped, for the simulated human)",
-    )
-    p.add_argument(
-        "--format",
-        choices=("auto", "json", "binary"),
-        default="auto",
-        help="templates encoding (default auto: binary for a .bin output name, JSON "
-        "otherwise; without -o, binary beyond 2,000,000 edges)",
-    )
-    p.add_argument("--hoa", metavar="FILE", help="also write the game in HOA format")
-    p.add_argument("--pg", metavar="FILE", help="also write the game in pgsolver format")
-    p.add_argument(
-        "--no-timings",
+        "--strict",
         action="store_true",
-        help="leave timings out of the JSON (byte-identical output across runs)",
-    )
-    p.add_argument(
-        "-q", "--quiet", action="store_true", help="no summary or progress on stderr"
+        help="PDDL sloppiness (a missing requirement, …) is an error, not a warning",
     )
 
 
@@ -160,9 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
         "pgsolver (max-even, owner 0 = robot, vertex 0 initial) or "
         "HOA (spot-state-player 1 = robot) format.",
     )
-    p.add_argument("game", metavar="GAME")
+    p.add_argument("game", metavar="GAME",
+                   help="a parity game in pgsolver or HOA format ('-': stdin)")
     p.add_argument("-o", "--output", metavar="JSON", help="output file (default: stdout)")
-    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto")
+    p.add_argument("--format", choices=("auto", "pg", "hoa"), default="auto",
+                   help="the game's format (auto: HOA if it starts with 'HOA:')")
     _solver_argument(p)
     p.add_argument(
         "--output-format",
@@ -176,16 +219,23 @@ def build_parser() -> argparse.ArgumentParser:
         default="error",
         help="a vertex without successors: report it (error), or let its owner lose",
     )
-    p.add_argument("--no-timings", action="store_true")
+    p.add_argument("--no-timings", action="store_true",
+                   help="leave timings out of the JSON (byte-identical output across runs)")
     p.set_defaults(run=cmd_solve)
 
     p = sub.add_parser(
         "verify",
         help="check a templates JSON file independently of the solver",
-        description="Check guarantees (i)-(iii) of Prop. 2 on the game stored in "
-        "the file; print a lasso counterexample on failure.",
+        description="Check the guarantees of Prop. 2 on the game stored in the file, "
+        "sharing no code with the solver: ownership of every template constraint, the "
+        "cooperative region W, closure of W, (i) every winning play in W complies with the "
+        "assumption, (ii) every play in W that complies with both templates wins, (iii) every "
+        "vertex of the strategy's owner in W keeps an edge neither unsafe nor co-live, (iv) "
+        "every other vertex in W keeps an edge that is not unsafe, and the status fields "
+        "(docs/verifier.md). Prints a lasso counterexample on failure (exit 1).",
     )
-    p.add_argument("templates", metavar="JSON")
+    p.add_argument("templates", metavar="JSON",
+                   help="a templates file written by hrli compile or hrli solve ('-': stdin)")
     p.set_defaults(run=cmd_verify)
 
     p = sub.add_parser(
@@ -193,14 +243,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the pipeline up to one stage and print its artefact",
         description="Show counts and a readable sample of one stage's output.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE")
+    _compile_arguments(p, dump=True)
     p.add_argument(
-        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground"
+        "--until", choices=("parse", "ground", "automaton", "product", "game"), default="ground",
+        help="the last stage to run"
     )
     p.add_argument("--sample", type=int, default=5, help="how many items of each kind to show")
     p.set_defaults(run=cmd_dump)
 
-    p = sub.add_parser("simulate", help="run one robot-human interaction and print its trace")
+    p = sub.add_parser(
+        "simulate",
+        help="run one robot-human interaction and print its trace",
+        description="Play one interaction of the adaptive robot (Π_r, feedback at threshold "
+        "α) with a simulated human who follows its own templates (its task compiled with roles "
+        "swapped) and heeds feedback with probability --comply; print every move, the "
+        "feedback given and a summary (docs/runtime.md). Takes PDDL domain, problem and task "
+        "(or a bundled name), or one or two compiled templates files (the robot's, then the "
+        "human's).",
+    )
     _compile_arguments_simulate(p)
     p.set_defaults(run=cmd_simulate)
 
@@ -216,14 +276,16 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="domain.pddl problem.pddl task.ltl (omit with --templates)",
     )
+    _pipeline_arguments(p, objective=False)
     p.add_argument("--templates", metavar="JSON", help="play a compiled templates file")
     p.add_argument(
         "--human-templates",
         metavar="JSON",
         help="the human's own templates (objective human), for its progress panel",
     )
-    p.add_argument("--port", type=int, default=8765)
-    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8765, help="the page's TCP port")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (0.0.0.0: every interface)")
     p.add_argument(
         "--allow-host",
         action="append",
@@ -234,10 +296,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-browser", action="store_true", help="do not open a browser window")
     p.add_argument("--log", metavar="DIR", help="write one JSON-lines log per game here")
-    p.add_argument("--participant", metavar="ID")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS")
+    p.add_argument("--participant", metavar="ID", help="a participant id written into the logs")
+    p.add_argument("--seed", type=int, default=0, help="seed of the robot's choices")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α (changeable on the page)")
+    p.add_argument("--robot-delay", type=_delay_seconds, default=0.6, metavar="SECONDS",
+                   help="pause before the robot's move, so a person can follow it")
     p.set_defaults(run=cmd_play)
 
     p = sub.add_parser(
@@ -262,42 +326,90 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="also draw the session like the Fig. 3 panels")
     p.set_defaults(run=cmd_replay)
 
-    p = sub.add_parser("experiment", help="reproduce the paper's experiments (CSV + figures)")
-    p.add_argument("name", choices=("gridworld", "overcooked"))
-    p.add_argument("--out", default="results", metavar="DIR")
-    p.add_argument("--runs", type=int, default=10)
-    p.add_argument("--max-moves", type=int, default=500)
-    p.add_argument("--workers", type=int, default=2)
+    p = sub.add_parser(
+        "experiment",
+        help="reproduce the paper's experiments (CSV + figures)",
+        description="Section V of the paper: for each scenario, each feedback threshold α and "
+        "each run, one interaction between the adaptive robot and a simulated human, with two "
+        "baselines (a non-adaptive robot, a robot without feedback). Writes runs.csv (appended "
+        "run by run: Ctrl-C keeps every finished run, --resume plays the rest), series.csv, "
+        "summary.csv, timeseries.csv and figures (mean over runs, band ± 1 sd). "
+        "Two regimes (docs/experiments.md): --preset paper, the protocol as the paper states "
+        "it, where robot and human pick uniformly among their template-allowed actions (the "
+        "Overcooked cooks then deliver about 2 soups in 500 moves); and --preset "
+        "goal-directed (--progress 0.9 --human-progress 0.9), where each agent, at a source of "
+        "its own template's live groups, takes one of their edges with probability 0.9 and "
+        "otherwise any allowed action, which delivers the paper's 10 soups.",
+        epilog="Settings not given come from the preset (default: paper), or with --resume "
+        "from the interrupted experiment's experiment.json.",
+    )
+    p.add_argument("name", choices=("gridworld", "overcooked"), help="which experiment")
+    _pipeline_arguments(p, objective=False)
+    p.add_argument("--out", default="results", metavar="DIR",
+                   help="where to write the results (default: results)")
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESET_NAMES),
+        help="a protocol: paper (α 0.00–0.10, 10 runs, 500 moves or 10 soups, uniform "
+        "agents) or goal-directed (the same with --progress 0.9 --human-progress 0.9); "
+        "options given beside it win (default: paper)",
+    )
+    p.add_argument("--resume", action="store_true",
+                   help="finish the interrupted experiment in --out: play only the runs "
+                   "runs.csv does not have, with its recorded settings")
+    p.add_argument("--runs", type=int, metavar="N", help="runs per scenario, variant and α "
+                   "(default: 10)")
+    p.add_argument("--max-moves", type=int, metavar="N",
+                   help="stop a run after N moves, robot's and human's together (default: 500)")
+    p.add_argument("--soups", type=int, metavar="N",
+                   help="overcooked: stop a run after N delivered soups (default: 10)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes that play runs; never capped (default: the cores this process may "
+        "use)",
+    )
     p.add_argument(
         "--alphas",
         type=_alphas,
         metavar="A,B,...",
-        help="feedback thresholds (default 0.00,0.01,...,0.10)",
+        help="feedback thresholds (default: 0.00,0.01,...,0.10)",
     )
     p.add_argument(
         "--scenarios",
         type=lambda t: t.split(","),
         metavar="NAME,...",
-        help="only these scenarios (overcooked: identical,incompatible,compatible)",
+        help="only these scenarios (overcooked: identical,incompatible,compatible; "
+        "default: all)",
     )
-    p.add_argument("--seed", type=int)
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--comply", type=float, help="probability the human heeds feedback")
+    p.add_argument("--seed", type=int, help="base of the per-run seeds (default: 0)")
+    p.add_argument("--window", type=int, metavar="N",
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--comply", type=float, metavar="P",
+                   help="probability the human heeds feedback (default: 1.0)")
     p.add_argument(
         "--progress",
         type=float,
-        help="robot's bias towards its own live-group edges (0 = uniform, the paper)",
+        metavar="P",
+        help="the robot's bias towards its own live-group edges: 0 = uniform, the paper's "
+        "mechanism; 0.9 = goal-directed (default: 0)",
     )
     p.add_argument(
         "--human-progress",
         type=float,
-        help="the simulated human's bias towards its own live-group edges",
+        metavar="P",
+        help="the simulated human's bias towards its own live-group edges (default: 0)",
     )
     p.add_argument(
         "--live-rule",
-        choices=("every-skip", "repeat-skip", "lasso"),
-        help="when skipping a live group counts as a violation (docs/runtime.md)",
+        choices=("every-skip", "repeat-skip", "lasso", "progress"),
+        help="when skipping a live group counts as a violation (docs/runtime.md; "
+        "default: every-skip, the paper's reading)",
     )
+    p.add_argument("--events", action="store_true",
+                   help="also write each run's per-move event log to DIR/events/ (with the "
+                   "templates in DIR/compiled/; large: ≈ 25 MB per Overcooked scenario)")
     p.add_argument(
         "--domains",
         metavar="DIR",
@@ -347,7 +459,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_examples)
     for command in sub.choices.values():
         _display_arguments(command)
+    _help_with_defaults(parser)
     return parser
+
+
+def _help_with_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every (sub)command's help shows the defaults (:class:`_Help`)."""
+    parser.formatter_class = _Help
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for command in action.choices.values():
+                _help_with_defaults(command)
 
 
 def _display_arguments(p: argparse.ArgumentParser) -> None:
@@ -365,17 +487,29 @@ def _display_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _compile_arguments_simulate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", metavar="FILE")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--comply", type=float, default=1.0)
-    p.add_argument("--max-moves", type=int, default=200)
-    p.add_argument("--non-adaptive", action="store_true")
-    p.add_argument("--no-feedback", action="store_true")
-    p.add_argument("--log", metavar="JSONL")
-    p.add_argument("--window", type=int, help="violation-frequency window in human moves")
-    p.add_argument("--progress", type=float, help="robot's bias towards its live-group edges")
-    p.add_argument("--human-progress", type=float, help="human's bias towards its live groups")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="domain.pddl problem.pddl task.ltl, or the robot's (and the human's) "
+                   "templates JSON")
+    _pipeline_arguments(p, objective=False)
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="feedback threshold α: the robot asks for compliance once the human's "
+                   "violation frequency exceeds it")
+    p.add_argument("--seed", type=int, default=0, help="seed of robot's and human's choices")
+    p.add_argument("--comply", type=float, default=1.0,
+                   help="probability the simulated human heeds feedback")
+    p.add_argument("--max-moves", type=int, default=200,
+                   help="stop after this many moves (robot's and human's together)")
+    p.add_argument("--non-adaptive", action="store_true",
+                   help="the robot follows one fixed strategy drawn from Π_r")
+    p.add_argument("--no-feedback", action="store_true", help="the robot never gives feedback")
+    p.add_argument("--log", metavar="JSONL",
+                   help="write the per-move event log here (for hrli replay)")
+    p.add_argument("--window", type=int,
+                   help="violation-frequency window in human moves (default: 100)")
+    p.add_argument("--progress", type=float,
+                   help="robot's bias towards its live-group edges (default: 0, uniform)")
+    p.add_argument("--human-progress", type=float,
+                   help="human's bias towards its live groups (default: 0, uniform)")
 
 
 # ---------------------------------------------------------------------------
@@ -420,51 +554,48 @@ def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
     return EXIT_OK if win else EXIT_NEGATIVE
 
 
+def _compile_options(args: argparse.Namespace) -> CompileOptions:
+    """The driver's options from the compile flags (commands without a flag get its default)."""
+    from hrli.driver import CompileOptions
+
+    return CompileOptions(
+        dead_end=getattr(args, "dead_end", "wait"),
+        max_states=getattr(args, "max_states", 5_000_000),
+        ltl_timeout=getattr(args, "ltl_timeout", 60.0),
+        strict=getattr(args, "strict", False),
+        max_ground=getattr(args, "max_ground", None),
+        max_memory=getattr(args, "max_memory", None),
+        progress=None,  # hrli.progress's mode, set from -q / --show-progress
+        on_warning=_warn,
+        backend=getattr(args, "backend", "explicit"),
+    )
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     """``hrli compile``: run the pipeline and write the templates file (and
     ``--pg``/``--hoa``/``--stats``).
     """
-    from hrli.driver import split_inputs
+    from hrli.driver import Compilation, read_inputs
 
     stem = _name_stem(args.files)
-    args.files = _inputs(args.files)
-    pddl, task_path = split_inputs(tuple(args.files))
+    inputs = read_inputs(_inputs(args.files))
+    options = _compile_options(args)
     if args.check:
-        return _check(pddl, task_path)
-    if task_path is None:
+        return _check(Compilation(inputs, options, objectives=()))
+    if inputs.task is None:
         if not args.stats:
             raise HrliError("no task file given: add task.ltl, or use --check / --stats")
-        return _classical_stats(pddl, args)
-    from hrli.compiler.export import game_to_hoa, write_atomic
-    from hrli.driver import compile_files
-
-    result = compile_files(
-        *args.files,
-        objective=args.objective,
-        dead_end=args.dead_end,
-        max_states=args.max_states,
-        max_ground=args.max_ground,
-        ltl_timeout=args.ltl_timeout,
-        on_warning=_warn,
-        backend=getattr(args, "backend", "explicit"),
-        max_memory=args.max_memory,
-    )
-    if getattr(result, "backend", "explicit") == "symbolic":
-        return _symbolic_summary(args, result, stem, task_path)
-    start = time.perf_counter()
+        return _classical_stats(Compilation(inputs, options, objectives=()))
+    with Compilation(inputs, options, objectives=(args.objective,)) as run:
+        if run.backend() == "symbolic":
+            symbolic = run.symbolic_result(args.objective)
+            return _symbolic_summary(args, symbolic, stem, inputs.task[0])
+        result = run.result(args.objective)
     binary = _binary_output(args.format, args.output, result.game.m)
     out = args.output or (
-        (stem or Path(task_path).stem) + (".templates.bin" if binary else ".templates.json")
+        (stem or Path(inputs.task[0]).stem) + (".templates.bin" if binary else ".templates.json")
     )
-    with progress.stage("export"):
-        result.write(out, binary=binary, timings=not args.no_timings)
-        if args.hoa:
-            write_atomic(args.hoa, game_to_hoa(result.game))
-        if args.pg:
-            from hrli.solver.pgsolver import write_pgsolver
-
-            write_atomic(args.pg, write_pgsolver(result.game))
-    result.timings["export"] = time.perf_counter() - start
+    result.save(out, timings=not args.no_timings, binary=binary, hoa=args.hoa, pg=args.pg)
     stats = result.stats
     if args.stats:
         print(
@@ -473,8 +604,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
                 sort_keys=True,
             )
         )
-    win = bool(result.templates.cooperative[result.game.initial])
-    alone = bool(result.templates.robot_wins[result.game.initial])
+    win, alone = result.cooperative_win, result.wins_alone
     total = sum(result.timings.values())
     _say(
         args,
@@ -489,10 +619,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return EXIT_OK if win else EXIT_NEGATIVE
 
 
-def _check(pddl: list[str], task_path: str | None) -> int:
-    from hrli.compiler.pddl import load_pddl
-
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
+def _check(run: Compilation) -> int:
+    parsed = run.parse()
+    domain, problem, task = parsed.domain, parsed.problem, parsed.task
     summary = (
         f"ok: domain {domain.name} ({len(domain.types)} types, {len(domain.predicates)} "
         f"predicates, {len(domain.actions)} actions"
@@ -500,29 +629,20 @@ def _check(pddl: list[str], task_path: str | None) -> int:
         + f"), problem {problem.name} ({len(problem.objects)} objects, {len(problem.init)} "
         f"initial facts)"
     )
-    if task_path is not None:
-        from hrli.compiler.task import load_task
-        from hrli.compiler.task_query import propositions
-
-        task = load_task(task_path, domain, problem)
+    if task is not None and run.inputs.task is not None:
         summary += (
-            f", task {Path(task_path).name} ({len(propositions(task))} propositions, "
+            f", task {Path(run.inputs.task[0]).name} ({len(run.propositions)} propositions, "
             f"{len(task.definitions)} definitions, first {task.first})"
         )
     print(summary)
     return EXIT_OK
 
 
-def _classical_stats(pddl: list[str], args: argparse.Namespace) -> int:
-    from hrli.compiler.ground import explore_classical, stats_json
-    from hrli.compiler.pddl import load_pddl
+def _classical_stats(run: Compilation) -> int:
+    from hrli.compiler.ground import stats_json
 
-    start = time.perf_counter()
-    domain, problem = load_pddl(*pddl, on_warning=_warn)
-    graph = explore_classical(
-        domain, problem, max_states=args.max_states, max_ground=args.max_ground
-    )
-    seconds = time.perf_counter() - start
+    graph = run.ground()
+    seconds = sum(run.seconds.values())
     print(json.dumps(stats_json(graph, graph.ground_actions, seconds), sort_keys=True))
     return EXIT_OK
 
@@ -628,7 +748,8 @@ def cmd_dump(args: argparse.Namespace) -> int:
     """``hrli dump --until STAGE``: print one stage's artefact (counts and a sample)."""
     from hrli.dump import dump
 
-    return dump(tuple(_inputs(args.files)), args.until, sys.stdout, args.sample)
+    return dump(_inputs(args.files), args.until, sys.stdout, args.sample,
+                options=_compile_options(args), objective=args.objective)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -644,25 +765,83 @@ def cmd_verify(args: argparse.Namespace) -> int:
         return main_verify(args.templates)
 
 
+def _compile_for_runtime(
+    files: Sequence[str], args: argparse.Namespace
+) -> tuple[CompileResult, CompileResult | None]:
+    """Both objectives' templates from one grounding (the runtime reads only templates)."""
+    from hrli.driver import compile_pair, read_inputs
+
+    inputs = read_inputs(_inputs(files))
+    if inputs.task is None:
+        raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
+    _say(args, "hrli: compiling the robot's and the human's tasks ...")
+    return compile_pair(inputs, _compile_options(args))
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``hrli simulate``: the adaptive robot against the simulated human, with a printed trace."""
+    files = list(args.files)
+    if all(f.endswith(".json") and Path(f).is_file() for f in files):
+        if len(files) > 2:
+            raise HrliError("give at most two templates files: the robot's, then the human's")
+        return _simulate(args, files[0], files[1] if len(files) == 2 else None)
+    robot, human = _compile_for_runtime(files, args)
+    note = "" if human is not None else (
+        "# the task has no 'human:' formula: the human acts uniformly at random\n")
+    if args.log is None:
+        return _simulate(args, robot.load(), human.load() if human is not None else None, note)
+    # A log keeps a copy of the templates files it was played on (a replay needs no
+    # recompiling), so the run reads them from files, which go with the directory.
+    with tempfile.TemporaryDirectory(prefix="hrli-simulate-") as tmp:
+        paths = []
+        for role, result in (("robot", robot), ("human", human)):
+            if result is not None:
+                paths.append(str(Path(tmp) / f"{role}.templates.json"))
+                result.save(paths[-1], timings=False)
+        return _simulate(args, paths[0], paths[1] if len(paths) > 1 else None, note)
+
+
+def _simulate(
+    args: argparse.Namespace, robot: str | Templates, human: str | Templates | None,
+    note: str = "",
+) -> int:
     from hrli.runtime.simulate import main_simulate
 
-    args.files = _inputs(args.files)
-    return int(main_simulate(args) or 0)
+    return main_simulate(
+        robot,
+        human,
+        alpha=args.alpha,
+        seed=args.seed,
+        max_moves=args.max_moves,
+        comply=args.comply,
+        adaptive=not args.non_adaptive,
+        feedback=not args.no_feedback,
+        window=args.window if args.window is not None else 100,
+        log=args.log,
+        progress=args.progress or 0.0,
+        human_progress=args.human_progress or 0.0,
+        note=note,
+    )
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """``hrli experiment``: run a Section V scenario table and write its CSV files and figures."""
     from hrli.domains import root
+    from hrli.driver import save_pair
     from hrli.runtime.experiment import main_experiment_cli
 
     if args.layout is not None:
         from hrli.overcooked_cli import cmd_experiment_layout
 
         return cmd_experiment_layout(args)
-
     args.root = args.domains or str(root())
+    options = _compile_options(args)
+
+    def compile_fn(inputs: Sequence[str], robot: str, human: str) -> object:
+        # the runtime reads only templates: both objectives from one grounding, here
+        return save_pair(_inputs(inputs), robot, human, options)
+
+    args.compile_fn = compile_fn
     return main_experiment_cli(args)
 
 
@@ -672,6 +851,10 @@ def cmd_ros(args: argparse.Namespace) -> int:
 
     ros_args = [] if args.ros_args is None else ["--ros-args", *args.ros_args]
     return main_ros(args.templates, alpha=args.alpha, seed=args.seed, ros_args=ros_args)
+
+
+#: hrli.runtime.experiment.PRESETS, named here so that --help imports nothing more.
+PRESET_NAMES = ("paper", "goal-directed")
 
 
 def _name_stem(files: Sequence[str]) -> str | None:
@@ -756,26 +939,39 @@ def _alphas(text: str) -> list[float]:
 def cmd_play(args: argparse.Namespace) -> int:
     """``hrli play``: serve the browser game in which a person plays the human (extra ``play``)."""
     try:
-        from hrli.runtime.play import main_play
+        from hrli.runtime.play.server import check_play_address, main_play
     except ImportError as exc:  # the optional web stack is missing
         raise HrliError(
             f"hrli play needs the 'play' extra: pip install 'hrli[play]' ({exc})"
         ) from None
-    domain = problem = task = None
+    robot = human = None
+    documents: dict[str, str] = {}
+    source = None
+    title = None
     if args.files:
-        from hrli.driver import split_inputs
-
-        pddl, task = split_inputs(tuple(_inputs(args.files)))
-        if task is None:
-            raise HrliError("no task file given (a task.ltl with 'players' and 'robot:' lines)")
-        domain, problem = pddl[0], (pddl[1] if len(pddl) > 1 else None)
+        # before compiling: a busy port should not cost a compilation
+        check_play_address(args.host, args.port)
+        robot_result, human_result = _compile_for_runtime(args.files, args)
+        for role, result in (("robot", robot_result), ("human", human_result)):
+            if result is not None:
+                documents[role] = result.to_json(timings=False)
+        robot = robot_result.load()
+        human = human_result.load() if human_result is not None else None
+        files = robot_result.source["files"]
+        task = robot_result.source["task"]
+        pddl = [f for f in files if f != task]
+        source = {"domain": pddl[0], "problem": pddl[1] if len(pddl) > 1 else None,
+                  "task": task}
+        title = Path(pddl[0]).resolve().parent.name
     elif args.templates is None:
         raise HrliError("hrli play needs DOMAIN PROBLEM TASK, or --templates JSON")
     return int(
         main_play(
-            domain,
-            problem,
-            task,
+            robot,
+            human,
+            documents=documents,
+            source=source,
+            title=title,
             port=args.port,
             host=args.host,
             open_browser=not args.no_browser,
@@ -854,6 +1050,22 @@ def _raise_in(thread: threading.Thread, exc_type: type[BaseException]) -> None:
         )
 
 
+#: Seconds the command may take to unwind after Ctrl-C or SIGTERM.
+_UNWIND_SECONDS = 3.0
+
+
+def _exit_now(exc: BaseException | None) -> None:
+    """Leave at once, with the exit code of the signal, killing Spot's child first."""
+    code = 128 + exc.signum if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+    automaton = sys.modules.get("hrli.compiler.automaton")
+    if automaton is not None:
+        automaton._kill_all()
+    what = "terminated" if isinstance(exc, Terminated) else "interrupted"
+    print(f"hrli: {what} (the command did not stop in time)", file=sys.stderr)
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
     """Run the command on a thread with a large stack and a high recursion limit.
 
@@ -888,11 +1100,19 @@ def _run_deep(handler: Callable[[argparse.Namespace], int], args: argparse.Names
     try:
         # Waiting on an Event, not on join(): an exception that interrupts
         # Thread.join can leave the thread reported dead while it runs.
+        deadline: float | None = None
+        pending: BaseException | None = None
         while not done.is_set():
             try:
                 done.wait(0.25)
             except (KeyboardInterrupt, Terminated) as exc:
                 _raise_in(worker, type(exc))
+                pending = exc
+                deadline = time.monotonic() + _UNWIND_SECONDS
+            if deadline is not None and time.monotonic() > deadline and not done.is_set():
+                # The command is blocked in a system call (a FIFO, a lock) and
+                # cannot see the exception: end the process as the signal would.
+                _exit_now(pending)
         worker.join()
     finally:
         sys.setrecursionlimit(previous_limit)
@@ -921,6 +1141,11 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
     """
     args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.run
+    try:
+        _read_stdin_arguments(args)
+    except HrliError as exc:
+        print(f"hrli: {exc}", file=sys.stderr)
+        return getattr(exc, "exit_code", EXIT_USAGE)
     previous_display = progress.configured()
     progress.configure(
         False if getattr(args, "quiet", False) else (True if args.show_progress else None)
@@ -970,6 +1195,62 @@ def run(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> int:
         progress.configure(previous_display)
         for signum, previous in saved:
             signal.signal(signum, previous)  # type: ignore[arg-type]
+
+
+#: The arguments of each command that name a file to read, where '-' means standard input.
+STDIN_ARGUMENTS = {
+    "compile": ("files",), "dump": ("files",), "simulate": ("files",),
+    "play": ("files", "templates", "human_templates"), "verify": ("templates",),
+    "solve": ("game",), "replay": ("log", "templates", "human_templates"),
+}
+
+
+def _read_stdin_arguments(args: argparse.Namespace) -> None:
+    """Replace a '-' input by a file holding standard input, read once.
+
+    The stages read paths (some twice: the task's format is sniffed first), so
+    standard input is copied to a private temporary file, removed at exit; an
+    error message names that file (``…/hrli-stdin-…/stdin.ltl:3:7``).  Only
+    one input can come from standard input.
+    """
+    names = STDIN_ARGUMENTS.get(getattr(args, "command", ""), ())
+    taken = False
+    for name in names:
+        value = getattr(args, name, None)
+        values = value if isinstance(value, list) else [value]
+        if "-" not in values:
+            continue
+        if taken or values.count("-") > 1:
+            raise HrliError("standard input ('-') can stand for one input file only")
+        taken = True
+        path = _stdin_copy()
+        replaced = [path if v == "-" else v for v in values]
+        setattr(args, name, replaced if isinstance(value, list) else replaced[0])
+
+
+def _stdin_copy() -> str:
+    import atexit
+    import shutil
+    import tempfile
+
+    data = sys.stdin.buffer.read()
+    head = data.lstrip()[:16]
+    if head.startswith(b"{") or head.startswith(b"HRLI"):
+        suffix = ".json"
+    elif head.startswith(b"HOA:"):
+        suffix = ".hoa"
+    elif head.startswith(b"parity") or head[:1].isdigit():
+        suffix = ".pg"
+    elif head.startswith((b"(", b";")):
+        suffix = ".pddl"
+    else:
+        suffix = ".ltl"
+    directory = tempfile.mkdtemp(prefix="hrli-stdin-")
+    atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    path = os.path.join(directory, "stdin" + suffix)
+    with open(path, "wb") as handle:
+        handle.write(data)
+    return path
 
 
 def _first_line(exc: BaseException) -> str:

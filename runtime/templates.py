@@ -68,8 +68,8 @@ class PlayerTemplate:
     """A template (unsafe, co-live, live groups) indexed for O(1) queries."""
 
     player: str
-    unsafe: BoolArray
-    co_live: BoolArray
+    unsafe: Sequence[bool] | BoolArray
+    co_live: Sequence[bool] | BoolArray
     live_groups: tuple[LiveGroup, ...]
     #: vertex position -> indices (into ``live_groups``) of groups it is a source of
     groups_at: Mapping[int, tuple[int, ...]]
@@ -243,7 +243,8 @@ def load_templates(source: str | os.PathLike[str] | Mapping[str, Any]) -> Templa
         )
     else:
         path = os.fspath(source)
-        if is_array_file(path):
+        # isfile first: opening a FIFO to look at its first bytes would block.
+        if os.path.isfile(path) and is_array_file(path):
             try:
                 header, arrays = read_array_file(path)
             except HrliError as exc:
@@ -704,6 +705,29 @@ class _Ints(Sequence[int]):
         return iter(self.values.tolist())
 
 
+class _Bits(Sequence[bool]):
+    """A packed edge mask (bit ``e % 8`` of byte ``e // 8``), read one bit at a time."""
+
+    def __init__(self, packed: npt.NDArray[np.uint8], count: int) -> None:
+        self.packed = packed
+        self.size = count
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __getitem__(self, e: Any) -> Any:
+        if not isinstance(e, (int, np.integer)):
+            return np.asarray(self)[e]
+        if not -self.size <= e < self.size:
+            raise IndexError(e)
+        e = int(e) % self.size
+        return bool((int(self.packed[e >> 3]) >> (e & 7)) & 1)
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        bits = np.unpackbits(self.packed, count=self.size, bitorder="little").view(np.bool_)
+        return bits if dtype is None else bits.astype(dtype)
+
+
 class _AtomRows(Sequence[tuple[str, ...]]):
     """The sorted true atoms of each state, decoded from the packed bit matrix."""
 
@@ -892,7 +916,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
         return a
 
     def bounded(name: str, a: Any, limit: int) -> None:
-        if len(a) and (int(a.min()) < 0 or int(a.max()) >= limit):
+        # One pass over the column (an unsigned one cannot be negative).
+        if len(a) and ((a.dtype.kind == "i" and int(a.min()) < 0) or int(a.max()) >= limit):
             bad = int(np.flatnonzero((a < 0) | (a >= limit))[0])
             raise ck.fail(f"`{name}[{bad}]` = {int(a[bad])} is out of range (0 … {limit - 1})")
 
@@ -917,13 +942,14 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
             f"vertex {int(ids[v])} has no out-edge (every game in the file must be total)"
         )
     bounded("edges.target", target, n)
-    if n and len(np.unique(ids)) != n:
+    if "vertices.id" in arrays and n and len(np.unique(ids)) != n:
         raise ck.fail("`vertices.id` has duplicate ids")
     init = header.get("initial_vertex")
     hits = np.flatnonzero(ids == init) if isinstance(init, int) else np.zeros(0, np.int64)
     if len(hits) != 1:
         raise ck.fail(f"`initial_vertex` refers to vertex id {init!r}, which does not exist")
-    source = np.repeat(np.arange(n, dtype=np.int64 if m >= 1 << 31 else np.int32), degree)
+    # Edge sources as an array (callers use numpy on it): 4 bytes an edge.
+    source: Any = np.repeat(np.arange(n, dtype=np.int32 if n < 2**31 else np.int64), degree)
 
     coop = _unpack(arr("winning_regions.cooperative", (n + 7) // 8), n)
     zero = _unpack(arr("winning_regions.zero_sum", (n + 7) // 8), n)
@@ -942,8 +968,8 @@ def _build_binary(header: Any, arrays: Mapping[str, Any], path: str) -> Template
 
     def template(player: str) -> PlayerTemplate:
         key = f"templates.{player}."
-        unsafe = _unpack(arr(key + "unsafe", (m + 7) // 8), m)
-        co_live = _unpack(arr(key + "co_live", (m + 7) // 8), m)
+        unsafe = _Bits(arr(key + "unsafe", (m + 7) // 8), m)
+        co_live = _Bits(arr(key + "co_live", (m + 7) // 8), m)
         cond = arr(key + "live_groups.condition")
         bounded(key + "live_groups.condition", cond, len(csets))
         g_off = arr(key + "live_groups.offsets", len(cond) + 1).astype(np.int64)

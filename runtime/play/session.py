@@ -49,7 +49,7 @@ from hrli.runtime.events import (
     keep_templates,
 )
 from hrli.runtime.feedback import NO_FEEDBACK, Feedback
-from hrli.runtime.readings import GoalSpec, SoupSpec
+from hrli.runtime.readings import DELIVERIES, GoalSpec, SoupSpec
 from hrli.runtime.templates import Templates, action_words
 from hrli.runtime.tracker import Tracker
 
@@ -199,7 +199,7 @@ class PlaySession:
         documents: Mapping[str, str] | None = None,
         source: Mapping[str, Any] | None = None,
         robot_delay: float = 0.6,
-        soup: SoupSpec | None = None,
+        soup: SoupSpec | None = DELIVERIES,
         clock: Callable[[], str] = utc_now,
     ) -> None:
         if robot.objective != "robot":
