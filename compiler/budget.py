@@ -31,6 +31,7 @@ class Budget:
     per_edge: float
 
     def bytes(self, n: int, m: int) -> int:
+        """The stage's estimated peak for ``n`` vertices and ``m`` edges, :data:`BASE` included."""
         return int(BASE + self.per_vertex * n + self.per_edge * m)
 
 
