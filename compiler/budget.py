@@ -31,7 +31,7 @@ class Budget:
     per_edge: float
 
     def bytes(self, n: int, m: int) -> int:
-        """Bytes this stage needs for ``n`` vertices and ``m`` edges."""
+        """The stage's estimated peak for ``n`` vertices and ``m`` edges, :data:`BASE` included."""
         return int(BASE + self.per_vertex * n + self.per_edge * m)
 
 
