@@ -35,7 +35,7 @@ pytest.importorskip("std_msgs.msg", reason="the ROS 2 wheels (extra 'ros') are n
 from hrli.envs.ros import RobotBridge  # noqa: E402 (after the skip: it needs no ROS itself)
 
 PLAYER = Path(__file__).resolve().parent / "ros_player.py"
-START_TIMEOUT = 30.0
+START_TIMEOUT = 90.0  # an upper bound: discovery is slow on a loaded machine
 
 
 @pytest.fixture(scope="module")
@@ -227,7 +227,7 @@ def test_the_ten_line_client_of_the_docs(grid_file: Path, node_factory: Any,
                                   stdin=subprocess.DEVNULL, stdout=out,
                                   stderr=subprocess.STDOUT)
         try:
-            end = time.monotonic() + 30
+            end = time.monotonic() + 90
             while out_path.read_text().count("execute (") < 5 and time.monotonic() < end:
                 assert client.poll() is None, out_path.read_text()
                 time.sleep(0.1)
