@@ -96,9 +96,13 @@ def test_the_documented_tables_follow_from_the_stored_runs() -> None:
     docs = Path(__file__).resolve().parents[1] / "docs"
     page = (docs / "experiments.md").read_text(encoding="utf-8")
     rules = ("every-skip", "repeat-skip", "lasso", "progress")
-    for kind, stem in (("overcooked", "rules-overcooked-p0.9"), ("gridworld", "rules-gridworld")):
+    kitchens = ("forced_coordination", "counter_circuit", "asymmetric_advantages",
+                "coordination_ring")
+    cases = [("overcooked", "rules-overcooked-p0.9"), ("gridworld", "rules-gridworld")]
+    cases += [("overcooked", f"rules-{k}") for k in kitchens]
+    for kind, stem in cases:
         check = overcooked_claims if kind == "overcooked" else gridworld_claims
         table = claims_table(
             {r: check(read_runs(docs / "experiments" / f"{stem}-{r}-runs.csv")) for r in rules}
         )
-        assert table in page, f"the {kind} claims table in docs/experiments.md is stale"
+        assert table in page, f"the {stem} claims table in docs/experiments.md is stale"
