@@ -35,7 +35,7 @@ def _pos() -> SourcePos:
 
 @dataclass(frozen=True, slots=True)
 class Variable:
-    """A variable such as ``?x`` (``name`` keeps the leading ``?``)."""
+    """A variable such as ``?x`` (``name`` keeps its ``?`` prefix)."""
 
     name: str
     pos: SourcePos = _pos()
