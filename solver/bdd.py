@@ -275,3 +275,87 @@ class BddManager:
             return ids[k]
 
         return rows, [node_id(r) for r in roots]
+
+    def node_arrays(self, roots: Sequence[BDD]) -> tuple[Any, Any, Any, list[int]]:
+        """The nodes below ``roots`` as arrays ``level, low, high`` (numpy, int64), children first,
+        in a numbering that depends only on the functions stored.
+
+        Row ``i`` is node id ``i + 2`` (0 is false, 1 is true).  Nodes are numbered level by
+        level from the bottom of the order, and inside a level by their (low, high) ids; since a
+        BDD node is unique given its level and children, the numbering is canonical: equal sets
+        of functions give equal tables, whatever else the process did before.  Returns the
+        arrays and each root's id.
+
+        The walk over the nodes is BuDDy's own ``bdd_fnsave``, one call per distinct root into
+        a temporary directory; the files name nodes by BuDDy's internal indices, which are
+        shared by all roots, so the union is a numpy ``unique``.  (A walk in Python costs a
+        few microseconds per node, too slow for the millions of nodes of large games.)
+        """
+        import os
+        import tempfile
+
+        import numpy as np
+
+        b = self.b
+        false_id, true_id = self.false.id(), self.true.id()
+        distinct: dict[int, BDD] = {}
+        for r in roots:
+            distinct.setdefault(r.id(), r)
+        internal = [k for k in distinct if k not in (false_id, true_id)]
+        chunks: list[Any] = []
+        with tempfile.TemporaryDirectory(prefix="hrli-bdd-") as tmp:
+            for i, key in enumerate(internal):
+                name = os.path.join(tmp, f"{i}.bdd")
+                if int(b.bdd_fnsave(name, distinct[key])) != 0:
+                    raise OSError(f"BuDDy could not write {name}")
+                with open(name, "rb") as fh:
+                    fh.readline()  # "nodes varnum"
+                    fh.readline()  # the variable order
+                    chunks.append(np.fromstring(fh.read(), dtype=np.int64, sep=" "))
+                os.unlink(name)
+        table = np.concatenate(chunks).reshape(-1, 4) if chunks else np.zeros((0, 4), np.int64)
+        uid, first = np.unique(table[:, 0], return_index=True)
+        rows = table[first]
+        n = len(uid)
+        var_position = np.full(int(rows[:, 1].max(initial=0)) + 1, -1, dtype=np.int64)
+        for var, pos in self._position.items():
+            if var < len(var_position):
+                var_position[var] = pos
+        level = var_position[rows[:, 1]]
+        if (level < 0).any():
+            raise ValueError("a stored BDD has a variable of another manager")
+
+        def index(children: Any) -> Any:  # row index of a child, -1 for a constant
+            k = np.searchsorted(uid, children)
+            k[children <= 1] = -1
+            return k
+
+        lo_idx, hi_idx = index(rows[:, 2]), index(rows[:, 3])
+        new_id = np.zeros(n, dtype=np.int64)
+        out_level = np.empty(n, dtype=np.int64)
+        out_low = np.empty(n, dtype=np.int64)
+        out_high = np.empty(n, dtype=np.int64)
+        by_level = np.argsort(-level, kind="stable")
+        bounds = np.flatnonzero(np.diff(level[by_level])) + 1
+        nxt = 2
+        for group in np.split(by_level, bounds) if n else []:
+            lo = np.where(lo_idx[group] < 0, rows[group, 2], new_id[lo_idx[group]])
+            hi = np.where(hi_idx[group] < 0, rows[group, 3], new_id[hi_idx[group]])
+            order = np.lexsort((hi, lo))
+            g = group[order]
+            ids = np.arange(nxt, nxt + len(g))
+            new_id[g] = ids
+            out_level[ids - 2] = level[g]
+            out_low[ids - 2] = lo[order]
+            out_high[ids - 2] = hi[order]
+            nxt += len(g)
+
+        def root_id(r: BDD) -> int:
+            k = r.id()
+            if k == false_id:
+                return 0
+            if k == true_id:
+                return 1
+            return int(new_id[int(np.searchsorted(uid, k))])
+
+        return out_level, out_low, out_high, [root_id(r) for r in roots]
