@@ -4,9 +4,11 @@ The file (``hrli-symbolic-templates``, docs/symbolic.md, "The file") is a
 JSON header line and a BDD node table.  Nothing here needs a BDD package:
 a BDD is evaluated at the current vertex by walking its nodes, following
 ``high`` where the node's variable is true.  One walk is at most one step
-per variable; the walks of one query share a memo (the guards of all moves
-share most of their nodes), so a query at a vertex costs microseconds to a
-fraction of a millisecond, whatever the size of the game.
+per variable, so a query at a vertex costs microseconds, whatever the size
+of the game.  Guards stored as conjunctions of parts (the exporter's
+factoring) are evaluated part by part, each shared part once per vertex.
+The node table is held in three int64 arrays: memory is proportional to
+the file, with nothing per state of the game.
 
 A vertex is a tuple of booleans, one per variable of the header's
 ``variables`` (the turn bit, the fluents, the automaton bits).  Like
@@ -21,6 +23,8 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from hrli.errors import TemplateFileError
 from hrli.fileio import read_regular
@@ -45,8 +49,8 @@ class SymbolicPlayerTemplate:
 class SymbolicTemplates:
     """A loaded symbolic templates file (build it with :func:`load_symbolic_templates`)."""
 
-    def __init__(self, header: Mapping[str, Any], level: list[int], low: list[int],
-                 high: list[int], path: str | None) -> None:
+    def __init__(self, header: Mapping[str, Any], level: Any, low: Any, high: Any,
+                 path: str | None) -> None:
         self.path = path
         self.header = header
         self.objective: str = header["objective"]
@@ -57,7 +61,14 @@ class SymbolicTemplates:
         self._position = {v: i for i, v in enumerate(self.variables)}
         self._turn = self._position[header["turn_variable"]]
         self._fluent_pos = [self._position[f] for f in self.fluents]
-        self._level, self._low, self._high = level, low, high
+        # The node table as int64 arrays, read through memoryviews: indexing one gives a Python
+        # int as fast as a list does, at 8 bytes an entry (a list of ints costs about 40).
+        self._level_array = np.asarray(level, dtype=np.int64)
+        # node r's low child at 2r, its high child at 2r + 1
+        self._child_array = np.stack([np.asarray(low, dtype=np.int64),
+                                      np.asarray(high, dtype=np.int64)], axis=1).ravel()
+        self._lv = memoryview(self._level_array)  # type: ignore[arg-type]  # numpy is a buffer
+        self._ch = memoryview(self._child_array)  # type: ignore[arg-type]
         roots = header["roots"]
         self._vertices: int = roots["vertices"]
         self._cooperative: int = roots["cooperative"]
@@ -77,6 +88,11 @@ class SymbolicTemplates:
         index = {p: i for i, p in enumerate(self.propositions)}
         self.label_bits = tuple(index[p] for p in self.automaton_propositions)
         self._guards: tuple[int, ...] = tuple(m["guard"] for m in roots["moves"])
+        # A guard given as a conjunction of parts (docs/symbolic.md, "The file"): the first part
+        # of a move is its own small cube of literals, the others are shared by many moves and
+        # evaluated once per vertex.  Without parts, the guard is its one part.
+        self._guard_parts: tuple[tuple[int, ...], ...] = tuple(
+            tuple(m.get("guard_parts", (m["guard"],))) for m in roots["moves"])
         self._updates: tuple[tuple[tuple[int, int], ...], ...] = tuple(
             tuple((self._position[v], node) for v, node in sorted(m["update"].items()))
             for m in roots["moves"]
@@ -96,21 +112,17 @@ class SymbolicTemplates:
         )
 
     # ------------------------------------------------------------ evaluation
-    def holds(self, node: int, vertex: Vertex, memo: dict[int, int] | None = None) -> bool:
-        """The value of the BDD ``node`` at ``vertex``."""
-        level, low, high = self._level, self._low, self._high
-        memo = {} if memo is None else memo
-        path = []
+    def holds(self, node: int, vertex: Vertex) -> bool:
+        """The value of the BDD ``node`` at ``vertex``: one step per node on the path.
+
+        No memo: a walk is at most one step per variable, and a step (two list
+        reads) is cheaper than a dictionary look-up, so sharing walks between
+        BDDs saves less than it costs (measured on the 6×6 gridworld's file).
+        """
+        lv, ch = self._lv, self._ch
         r = node
         while r > 1:
-            known = memo.get(r)
-            if known is not None:
-                r = known
-                break
-            path.append(r)
-            r = high[r] if vertex[level[r]] else low[r]
-        for n in path:
-            memo[n] = r
+            r = ch[r + r + vertex[lv[r]]]
         return r == 1
 
     # ------------------------------------------------------------ queries
@@ -140,9 +152,8 @@ class SymbolicTemplates:
 
     def priority(self, vertex: Vertex) -> int:
         """The vertex's priority (-1 for an assignment that is no vertex)."""
-        memo: dict[int, int] = {}
         for d, node in self._priorities:
-            if self.holds(node, vertex, memo):
+            if self.holds(node, vertex):
                 return d
         return -1
 
@@ -150,42 +161,56 @@ class SymbolicTemplates:
         """The automaton state encoded in ``vertex``'s automaton bits."""
         return sum(1 << j for j, p in enumerate(self.automaton_bits) if vertex[p])
 
-    def enabled(self, vertex: Vertex, memo: dict[int, int] | None = None) -> list[int]:
+    def enabled(self, vertex: Vertex) -> list[int]:
         """The moves (indices into ``actions``) enabled at ``vertex``."""
-        memo = {} if memo is None else memo
-        return [k for k, g in enumerate(self._guards) if self.holds(g, vertex, memo)]
+        lv, ch = self._lv, self._ch
+        shared: dict[int, bool] = {}
+        out = []
+        for k, parts in enumerate(self._guard_parts):
+            for i, node in enumerate(parts):
+                if i:  # a shared part: once per vertex
+                    value = shared.get(node)
+                    if value is None:
+                        value = shared[node] = self.holds(node, vertex)
+                    if not value:
+                        break
+                    continue
+                r = node
+                while r > 1:
+                    r = ch[r + r + vertex[lv[r]]]
+                if r == 0:
+                    break
+            else:
+                out.append(k)
+        return out
 
     def successor(self, vertex: Vertex, move: int) -> Vertex:
         """The vertex that ``move`` leads to from ``vertex``."""
-        memo: dict[int, int] = {}
         out = list(vertex)
         for pos, node in self._updates[move]:
-            out[pos] = self.holds(node, vertex, memo)
+            out[pos] = self.holds(node, vertex)
         return tuple(out)
 
-    def status(self, player: str, vertex: Vertex, moves: Sequence[int],
-               memo: dict[int, int] | None = None) -> dict[int, str]:
+    def status(self, player: str, vertex: Vertex, moves: Sequence[int]) -> dict[int, str]:
         """For each of ``moves`` at ``vertex``: ``"unsafe"``, ``"co-live"`` or ``"allowed"``."""
         t = self.template(player)
-        memo = {} if memo is None else memo
         out = {}
         for k in moves:
-            if self.holds(t.unsafe[k], vertex, memo):
+            if self.holds(t.unsafe[k], vertex):
                 out[k] = "unsafe"
-            elif self.holds(t.co_live[k], vertex, memo):
+            elif self.holds(t.co_live[k], vertex):
                 out[k] = "co-live"
             else:
                 out[k] = "allowed"
         return out
 
-    def live_groups_at(self, player: str, vertex: Vertex, moves: Sequence[int],
-                       memo: dict[int, int] | None = None) -> list[tuple[int, list[int]]]:
+    def live_groups_at(self, player: str, vertex: Vertex,
+                       moves: Sequence[int]) -> list[tuple[int, list[int]]]:
         """The live groups with an edge from ``vertex``: (group index, its moves here)."""
         t = self.template(player)
-        memo = {} if memo is None else memo
         out = []
         for i, (_, edges) in enumerate(t.live_groups):
-            here = [k for k in moves if self.holds(edges[k], vertex, memo)]
+            here = [k for k in moves if self.holds(edges[k], vertex)]
             if here:
                 out.append((i, here))
         return out
@@ -203,9 +228,8 @@ class SymbolicTemplates:
 
     def label_names(self, vertex: Vertex) -> tuple[str, ...]:
         """The propositions true at ``vertex``, in ``propositions`` order."""
-        memo: dict[int, int] = {}
         return tuple(p for p, node in zip(self.propositions, self._labels, strict=True)
-                     if self.holds(node, vertex, memo))
+                     if self.holds(node, vertex))
 
 
 def is_symbolic_file(head: bytes) -> bool:
@@ -229,10 +253,10 @@ def load_symbolic_templates(path: str | os.PathLike[str]) -> SymbolicTemplates:
     """Read and validate a symbolic templates file; errors name the line or key."""
     name = os.fspath(path)
     data = read_regular(name, what="templates file")
-    text = data.decode("utf-8", errors="replace")
-    lines = text.split("\n")
+    newline = data.find(b"\n")
+    first = data if newline < 0 else data[:newline]
     try:
-        header = json.loads(lines[0])
+        header = json.loads(first.decode("utf-8", errors="replace"))
     except json.JSONDecodeError as exc:
         raise TemplateFileError(f"{name}:1:{exc.colno}: the header is not JSON: {exc.msg}") \
             from None
@@ -245,31 +269,112 @@ def load_symbolic_templates(path: str | os.PathLike[str]) -> SymbolicTemplates:
         if key not in header:
             raise TemplateFileError(f"{name}:1: the header has no {key!r}")
     n = header["nodes"]
-    if not isinstance(n, int) or n < 0 or len(lines) < n + 1:
-        raise TemplateFileError(f"{name}:1: 'nodes' says {n!r}, the file has "
-                                f"{max(len(lines) - 1, 0)} lines after the header")
-    n_vars = len(header["variables"])
-    level = [n_vars, n_vars]
-    low = [0, 1]
-    high = [0, 1]
-    for i in range(n):
-        parts = lines[i + 1].split()
-        where = f"{name}:{i + 2}"
-        if len(parts) != 4 or not all(p.isdigit() for p in parts):
-            raise TemplateFileError(f"{where}: expected 'id level low high'")
-        nid, lvl, lo, hi = (int(p) for p in parts)
-        if nid != i + 2:
-            raise TemplateFileError(f"{where}: node id {nid}, expected {i + 2}")
-        if lvl >= n_vars:
-            raise TemplateFileError(f"{where}: level {lvl} beyond the {n_vars} variables")
-        for child in (lo, hi):
-            if child >= nid or level[child] <= lvl:
-                raise TemplateFileError(
-                    f"{where}: child {child} must be an earlier node of a deeper level")
-        level.append(lvl)
-        low.append(lo)
-        high.append(hi)
+    if not isinstance(n, int) or n < 0:
+        raise TemplateFileError(f"{name}:1: 'nodes' must be a count, not {n!r}")
+    variables = header["variables"]
+    if not isinstance(variables, list):
+        raise TemplateFileError(f"{name}:1: 'variables' must be a list")
+    level, low, high = parse_nodes(name, data[len(first) + 1:] if newline >= 0 else b"", n,
+                                   len(variables))
     try:
+        for where, node in _root_ids(header["roots"]):
+            if not isinstance(node, int) or isinstance(node, bool) or not 0 <= node < n + 2:
+                raise TemplateFileError(f"{name}:1: roots.{where}: {node!r} is no node id "
+                                        f"(the file has nodes 0 to {n + 1})")
         return SymbolicTemplates(header, level, low, high, name)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise TemplateFileError(f"{name}:1: malformed header ({exc})") from None
+
+
+def _root_ids(roots: Any, where: str = "") -> list[tuple[str, Any]]:
+    """Every node id named in the header's ``roots``, with its key path."""
+    out: list[tuple[str, Any]] = []
+    if isinstance(roots, dict):
+        for key, value in roots.items():
+            if key == "condition_priority":
+                continue  # a priority, not a node
+            if key == "priorities":
+                out += [(f"priorities[{i}]", pair[1]) for i, pair in enumerate(value)]
+                continue
+            out += _root_ids(value, f"{where}.{key}" if where else key)
+    elif isinstance(roots, list):
+        for i, value in enumerate(roots):
+            out += _root_ids(value, f"{where}[{i}]")
+    else:
+        out.append((where, roots))
+    return out
+
+
+def parse_nodes(name: str, body: bytes, n: int, n_vars: int) -> tuple[Any, Any, Any]:
+    """The node table after the header: ``n`` lines ``id level low high``, checked line by line.
+
+    Returns ``level``, ``low`` and ``high`` as int64 arrays indexed by node id (entries 0 and 1
+    are the constants, at level ``n_vars``).  Every line is checked, but by array operations
+    over the whole table, not by a loop in Python: the characters (digits, one space between
+    numbers, a newline after each line), then the numbers (ids in sequence, levels in range,
+    children earlier and deeper).  The first offending line is named in the error, counted
+    from 1 with the header as line 1.
+    """
+    def fail(line: int, what: str) -> TemplateFileError:
+        return TemplateFileError(f"{name}:{line}: {what}")
+
+    raw = np.frombuffer(body, dtype=np.uint8)
+    newlines = np.flatnonzero(raw == 10)
+    if len(raw) and raw[-1] != 10:  # a last line without its newline
+        newlines = np.append(newlines, len(raw))
+    if len(newlines) < n:
+        raise fail(1, f"'nodes' says {n}, the file has {len(newlines)} lines after the header")
+    end = int(newlines[n - 1]) if n else 0
+    table = raw[:end + 1] if n else raw[:0]
+    if n and table[-1] != 10:
+        table = np.append(table, np.uint8(10))
+    is_digit = (table >= 48) & (table <= 57)
+    is_space = table == 32
+    is_newline = table == 10
+    line_of = np.cumsum(is_newline) - is_newline  # the 0-based line of each character
+
+    def bad_line(mask: Any, what: str) -> None:
+        if mask.any():
+            raise fail(int(line_of[int(np.argmax(mask))]) + 2, what)
+
+    shape = "expected 'id level low high' (four non-negative integers)"
+    bad_line(~(is_digit | is_space | is_newline), shape)
+    separator = is_space | is_newline
+    # every separator follows a digit: no empty line, no leading, doubled or trailing space
+    before = np.concatenate(([False], is_digit[:-1]))
+    bad_line(separator & ~before, shape)
+    spaces = np.bincount(line_of[is_space], minlength=n) if n else np.zeros(0, np.int64)
+    if n and (spaces != 3).any():
+        raise fail(int(np.argmax(spaces != 3)) + 2, shape)
+    # numbers of at most 18 digits fit an int64
+    sep_at = np.flatnonzero(separator)
+    lengths = np.diff(np.concatenate(([-1], sep_at))) - 1
+    if len(lengths) and lengths.max() > 18:
+        raise fail(int(line_of[int(sep_at[int(np.argmax(lengths > 18))])]) + 2,
+                   "a number too large for a node table")
+    rest = raw[end + 1 if n else 0:]
+    if np.any((rest != 10) & (rest != 32) & (rest != 13)):
+        raise fail(n + 2, f"text after the {n} node lines the header announces")
+    values = np.fromstring(table.tobytes(), dtype=np.int64, sep=" ") if n else \
+        np.zeros(0, np.int64)
+    if len(values) != 4 * n:
+        raise fail(2, shape)  # unreachable after the checks above; never read a short table
+    rows = values.reshape(n, 4)
+    ids = np.arange(2, n + 2, dtype=np.int64)
+    lvl, lo, hi = rows[:, 1], rows[:, 2], rows[:, 3]
+
+    def first(mask: Any, what: Any) -> None:
+        if mask.any():
+            i = int(np.argmax(mask))
+            raise fail(i + 2, what(i))
+
+    first(rows[:, 0] != ids, lambda i: f"node id {rows[i, 0]}, expected {i + 2}")
+    first(lvl >= n_vars, lambda i: f"level {lvl[i]} beyond the {n_vars} variables")
+    level = np.concatenate(([n_vars, n_vars], lvl))
+    for child in (lo, hi):
+        early = child < ids
+        deeper = np.zeros(n, dtype=bool)
+        deeper[early] = level[child[early]] > lvl[early]
+        first(~(early & deeper),
+              lambda i, c=child: f"child {c[i]} must be an earlier node of a deeper level")
+    return level, np.concatenate(([0, 1], lo)), np.concatenate(([0, 1], hi))

@@ -258,13 +258,108 @@ def test_bad_symbolic_file_names_the_line(tmp_path: Path) -> None:
     path = tmp_path / "t.bdd"
     assert main(["compile", *_grid_files(), "-q", "--backend", "symbolic", "-o", str(path)]) == 0
     lines = path.read_text().split("\n")
+    assert lines[-1] == ""  # every node line ends with a newline
     bad = tmp_path / "bad.bdd"
-    bad.write_text("\n".join([lines[0], lines[1], "3 0 7 1", *lines[3:]]))
-    with pytest.raises(TemplateFileError, match=r"bad\.bdd:3: child 7"):
-        load_symbolic_templates(bad)
-    bad.write_text("\n".join(lines[:5]))
-    with pytest.raises(TemplateFileError, match=r"bad\.bdd:1: 'nodes' says"):
-        load_symbolic_templates(bad)
+
+    def rejects(body: list[str], pattern: str, header: str = lines[0]) -> None:
+        bad.write_text("\n".join([header, *body]))
+        with pytest.raises(TemplateFileError, match=pattern):
+            load_symbolic_templates(bad)
+
+    rest = lines[3:]
+    rejects([lines[1], "3 0 7 1", *rest], r"bad\.bdd:3: child 7 must be an earlier")
+    rejects(lines[1:5], r"bad\.bdd:1: 'nodes' says")
+    rejects([lines[1], "3 0 1 x", *rest], r"bad\.bdd:3: expected 'id level low high'")
+    rejects([lines[1], "3 0  1 0", *rest], r"bad\.bdd:3: expected")
+    rejects([lines[1], "3 0 1", *rest], r"bad\.bdd:3: expected")
+    rejects([lines[1], "3 0 1 0 0", *rest], r"bad\.bdd:3: expected")
+    rejects([lines[1], "", *lines[2:]], r"bad\.bdd:3: expected")
+    rejects([lines[1], "4" + lines[2][1:], *rest], r"bad\.bdd:3: node id 4, expected 3")
+    rejects([lines[1], "3 999 0 1", *rest], r"bad\.bdd:3: level 999 beyond")
+    rejects([lines[1], "3 0 1 " + "9" * 30, *rest], r"bad\.bdd:3: a number too large")
+    # a child at the same level as its parent (levels must grow downwards)
+    n2 = lines[2].split()
+    rejects([lines[1], f"3 {n2[1]} 2 1", *rest] if lines[1].split()[1] == n2[1] else
+            [lines[1], f"3 {lines[1].split()[1]} 2 1", *rest], r"bad\.bdd:3: child 2")
+    rejects([*lines[1:], "7 7 7 7"], r"bad\.bdd:\d+: text after the \d+ node lines")
+    header = lines[0].replace('"vertices":', '"vertices":99999999,"x":', 1)
+    rejects(lines[1:], r"bad\.bdd:1: roots\.vertices: 99999999 is no node id", header)
+    # the file without its last newline still loads
+    bad.write_text("\n".join(lines).rstrip("\n"))
+    assert load_symbolic_templates(bad).initial is not None
+
+
+def test_node_arrays_are_canonical_and_round_trip() -> None:
+    """Rebuilding the table gives the stored functions; children come first; the numbering
+    does not depend on what the process did before (BuDDy's internal indices)."""
+    import random
+
+    rng = random.Random(3)
+    b = BddManager([f"x{i}" for i in range(10)])
+    xs = [b.var(f"x{i}") for i in range(10)]
+
+    def random_bdd() -> Any:
+        u = b.false
+        for _ in range(5):
+            cube = b.true
+            for v in rng.sample(xs, 3):
+                cube = cube & (v if rng.random() < 0.5 else -v)
+            u = u | cube
+        return u
+
+    roots = [random_bdd() for _ in range(20)] + [b.true, b.false]
+    roots.append(roots[0])
+    level, low, high, ids = b.node_arrays(roots)
+    nodes = [b.false, b.true]
+    for i in range(len(level)):
+        assert low[i] < i + 2 and high[i] < i + 2 and low[i] != high[i]
+        for child in (low[i], high[i]):
+            assert child < 2 or level[child - 2] > level[i]
+        nodes.append(b.ite(xs[int(level[i])], nodes[high[i]], nodes[low[i]]))
+    assert all(nodes[i] == r for i, r in zip(ids, roots, strict=True))
+    assert ids[-3:] == [1, 0, ids[0]]
+    assert len(level) == len(b.node_table(roots)[0])  # the same nodes as the walk
+    # the same functions rebuilt in another manager, after other work: the same table
+    other = BddManager([f"y{i}" for i in range(10)])
+    ys = [other.var(f"y{i}") for i in range(10)]
+    _ = [ys[0] & ys[i] for i in range(10)]
+    again = [other.false, other.true]
+    for i in range(len(level)):
+        again.append(other.ite(ys[int(level[i])], again[high[i]], again[low[i]]))
+    level2, low2, high2, ids2 = other.node_arrays([again[i] for i in ids])
+    assert (level2 == level).all() and (low2 == low).all() and (high2 == high).all()
+    assert ids2 == ids
+
+
+def test_node_lines_format() -> None:
+    from hrli.compiler.symbolic_export import node_lines
+
+    rows = np.array([[2, 0, 1, 0], [3, 10, 0, 2], [123456789, 7, 98, 100000]])
+    want = "".join(" ".join(str(v) for v in row) + "\n" for row in rows.tolist())
+    assert node_lines(rows).decode() == want
+    assert node_lines(rows, chunk=2).decode() == want
+    assert node_lines(np.zeros((0, 4), dtype=np.int64)) == b""
+
+
+def test_guard_parts_conjoin_to_the_guards() -> None:
+    """The exporter's factoring: each guard is the conjunction of its parts, and the
+    gridworld's place actions share one part per schema (the block supply)."""
+    from hrli.compiler.symbolic_export import guard_parts
+
+    domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
+    task = parse_task((GRID / "task.ltl").read_text(), "task.ltl", domain, problem)
+    sd = build_symbolic_domain(domain, problem, task)
+    b = sd.bdd
+    moves = sd.moves
+    parts = guard_parts(b, [mv.guard for mv in moves], [mv.action for mv in moves])
+    assert parts is not None
+    for mv, conj in zip(moves, parts, strict=True):
+        assert b.conj(conj) == mv.guard
+    place = {conj[1] for mv, conj in zip(moves, parts, strict=True)
+             if mv.action.startswith("(place-blue") and len(conj) > 1}
+    assert len(place) == 1  # one shared "fewer than three blue blocks"
+    assert all(len(conj) == 1 for mv, conj in zip(moves, parts, strict=True)
+               if mv.action.startswith("(remove"))
 
 
 def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
