@@ -427,3 +427,90 @@ def read_array_file(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise HrliError(f"{p}: damaged array-file header: {exc}") from None
     return header, arrays
+
+
+# ---------------------------------------------------------------- symbolic node tables
+def _fail(name: str, line: int, what: str) -> HrliError:
+    from hrli.errors import TemplateFileError
+
+    return TemplateFileError(f"{name}:{line}: {what}")
+
+
+def parse_node_table(name: str, body: bytes, n: int,
+                     n_vars: int) -> tuple[Any, Any, Any]:
+    """The node table of a symbolic templates file (docs/symbolic.md, "The file"): ``n`` lines
+    ``id level low high`` after the header line, checked line by line.
+
+    Shared by the runtime's reader and the symbolic verifier, which may import nothing of
+    each other (a neutral module, like this one, is the place).
+
+    Returns ``level``, ``low`` and ``high`` as int64 arrays indexed by node id (entries 0 and 1
+    are the constants, at level ``n_vars``).  Every line is checked, but by array operations
+    over the whole table, not by a loop in Python: the characters (digits, one space between
+    numbers, a newline after each line), then the numbers (ids in sequence, levels in range,
+    children earlier and deeper).  The first offending line is named in the error, counted
+    from 1 with the header as line 1.
+    """
+    import numpy as np
+
+    raw = np.frombuffer(body, dtype=np.uint8)
+    newlines = np.flatnonzero(raw == 10)
+    if len(raw) and raw[-1] != 10:  # a last line without its newline
+        newlines = np.append(newlines, len(raw))
+    if len(newlines) < n:
+        raise _fail(name, 1,
+                    f"'nodes' says {n}, the file has {len(newlines)} lines after the header")
+    end = int(newlines[n - 1]) if n else 0
+    table = raw[:end + 1] if n else raw[:0]
+    if n and table[-1] != 10:
+        table = np.append(table, np.uint8(10))
+    is_digit = (table >= 48) & (table <= 57)
+    is_space = table == 32
+    is_newline = table == 10
+    line_of = np.cumsum(is_newline) - is_newline  # the 0-based line of each character
+
+    def bad_line(mask: Any, what: str) -> None:
+        if mask.any():
+            raise _fail(name, int(line_of[int(np.argmax(mask))]) + 2, what)
+
+    shape = "expected 'id level low high' (four non-negative integers)"
+    bad_line(~(is_digit | is_space | is_newline), shape)
+    separator = is_space | is_newline
+    # every separator follows a digit: no empty line, no leading, doubled or trailing space
+    before = np.concatenate(([False], is_digit[:-1]))
+    bad_line(separator & ~before, shape)
+    spaces = np.bincount(line_of[is_space], minlength=n) if n else np.zeros(0, np.int64)
+    if n and (spaces != 3).any():
+        raise _fail(name, int(np.argmax(spaces != 3)) + 2, shape)
+    # numbers of at most 18 digits fit an int64
+    sep_at = np.flatnonzero(separator)
+    lengths = np.diff(np.concatenate(([-1], sep_at))) - 1
+    if len(lengths) and lengths.max() > 18:
+        raise _fail(name, int(line_of[int(sep_at[int(np.argmax(lengths > 18))])]) + 2,
+                   "a number too large for a node table")
+    rest = raw[end + 1 if n else 0:]
+    if np.any((rest != 10) & (rest != 32) & (rest != 13)):
+        raise _fail(name, n + 2, f"text after the {n} node lines the header announces")
+    values = np.fromstring(table.tobytes(), dtype=np.int64, sep=" ") if n else \
+        np.zeros(0, np.int64)
+    if len(values) != 4 * n:
+        raise _fail(name, 2, shape)  # not reached after the checks above; never a short table
+    rows = values.reshape(n, 4)
+    ids = np.arange(2, n + 2, dtype=np.int64)
+    lvl, lo, hi = rows[:, 1], rows[:, 2], rows[:, 3]
+
+    def first(mask: Any, what: Any) -> None:
+        if mask.any():
+            i = int(np.argmax(mask))
+            raise _fail(name, i + 2, what(i))
+
+    first(rows[:, 0] != ids, lambda i: f"node id {rows[i, 0]}, expected {i + 2}")
+    first(lvl >= n_vars, lambda i: f"level {lvl[i]} beyond the {n_vars} variables")
+    level = np.concatenate(([n_vars, n_vars], lvl))
+    for child in (lo, hi):
+        early = child < ids
+        deeper = np.zeros(n, dtype=bool)
+        deeper[early] = level[child[early]] > lvl[early]
+        first(~(early & deeper),
+              lambda i, c=child: f"child {c[i]} must be an earlier node of a deeper level")
+    return level, np.concatenate(([0, 1], lo)), np.concatenate(([0, 1], hi))

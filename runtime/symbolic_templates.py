@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from hrli.errors import TemplateFileError
-from hrli.fileio import read_regular
+from hrli.fileio import parse_node_table, read_regular
 
 FORMAT = "hrli-symbolic-templates"
 SUPPORTED_VERSIONS = (1,)
@@ -274,7 +274,7 @@ def load_symbolic_templates(path: str | os.PathLike[str]) -> SymbolicTemplates:
     variables = header["variables"]
     if not isinstance(variables, list):
         raise TemplateFileError(f"{name}:1: 'variables' must be a list")
-    level, low, high = parse_nodes(name, data[len(first) + 1:] if newline >= 0 else b"", n,
+    level, low, high = parse_node_table(name, data[len(first) + 1:] if newline >= 0 else b"", n,
                                    len(variables))
     try:
         for where, node in _root_ids(header["roots"]):
@@ -303,78 +303,3 @@ def _root_ids(roots: Any, where: str = "") -> list[tuple[str, Any]]:
     else:
         out.append((where, roots))
     return out
-
-
-def parse_nodes(name: str, body: bytes, n: int, n_vars: int) -> tuple[Any, Any, Any]:
-    """The node table after the header: ``n`` lines ``id level low high``, checked line by line.
-
-    Returns ``level``, ``low`` and ``high`` as int64 arrays indexed by node id (entries 0 and 1
-    are the constants, at level ``n_vars``).  Every line is checked, but by array operations
-    over the whole table, not by a loop in Python: the characters (digits, one space between
-    numbers, a newline after each line), then the numbers (ids in sequence, levels in range,
-    children earlier and deeper).  The first offending line is named in the error, counted
-    from 1 with the header as line 1.
-    """
-    def fail(line: int, what: str) -> TemplateFileError:
-        return TemplateFileError(f"{name}:{line}: {what}")
-
-    raw = np.frombuffer(body, dtype=np.uint8)
-    newlines = np.flatnonzero(raw == 10)
-    if len(raw) and raw[-1] != 10:  # a last line without its newline
-        newlines = np.append(newlines, len(raw))
-    if len(newlines) < n:
-        raise fail(1, f"'nodes' says {n}, the file has {len(newlines)} lines after the header")
-    end = int(newlines[n - 1]) if n else 0
-    table = raw[:end + 1] if n else raw[:0]
-    if n and table[-1] != 10:
-        table = np.append(table, np.uint8(10))
-    is_digit = (table >= 48) & (table <= 57)
-    is_space = table == 32
-    is_newline = table == 10
-    line_of = np.cumsum(is_newline) - is_newline  # the 0-based line of each character
-
-    def bad_line(mask: Any, what: str) -> None:
-        if mask.any():
-            raise fail(int(line_of[int(np.argmax(mask))]) + 2, what)
-
-    shape = "expected 'id level low high' (four non-negative integers)"
-    bad_line(~(is_digit | is_space | is_newline), shape)
-    separator = is_space | is_newline
-    # every separator follows a digit: no empty line, no leading, doubled or trailing space
-    before = np.concatenate(([False], is_digit[:-1]))
-    bad_line(separator & ~before, shape)
-    spaces = np.bincount(line_of[is_space], minlength=n) if n else np.zeros(0, np.int64)
-    if n and (spaces != 3).any():
-        raise fail(int(np.argmax(spaces != 3)) + 2, shape)
-    # numbers of at most 18 digits fit an int64
-    sep_at = np.flatnonzero(separator)
-    lengths = np.diff(np.concatenate(([-1], sep_at))) - 1
-    if len(lengths) and lengths.max() > 18:
-        raise fail(int(line_of[int(sep_at[int(np.argmax(lengths > 18))])]) + 2,
-                   "a number too large for a node table")
-    rest = raw[end + 1 if n else 0:]
-    if np.any((rest != 10) & (rest != 32) & (rest != 13)):
-        raise fail(n + 2, f"text after the {n} node lines the header announces")
-    values = np.fromstring(table.tobytes(), dtype=np.int64, sep=" ") if n else \
-        np.zeros(0, np.int64)
-    if len(values) != 4 * n:
-        raise fail(2, shape)  # unreachable after the checks above; never read a short table
-    rows = values.reshape(n, 4)
-    ids = np.arange(2, n + 2, dtype=np.int64)
-    lvl, lo, hi = rows[:, 1], rows[:, 2], rows[:, 3]
-
-    def first(mask: Any, what: Any) -> None:
-        if mask.any():
-            i = int(np.argmax(mask))
-            raise fail(i + 2, what(i))
-
-    first(rows[:, 0] != ids, lambda i: f"node id {rows[i, 0]}, expected {i + 2}")
-    first(lvl >= n_vars, lambda i: f"level {lvl[i]} beyond the {n_vars} variables")
-    level = np.concatenate(([n_vars, n_vars], lvl))
-    for child in (lo, hi):
-        early = child < ids
-        deeper = np.zeros(n, dtype=bool)
-        deeper[early] = level[child[early]] > lvl[early]
-        first(~(early & deeper),
-              lambda i, c=child: f"child {c[i]} must be an earlier node of a deeper level")
-    return level, np.concatenate(([0, 1], lo)), np.concatenate(([0, 1], hi))
