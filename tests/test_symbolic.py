@@ -362,15 +362,22 @@ def test_guard_parts_conjoin_to_the_guards() -> None:
                if mv.action.startswith("(remove"))
 
 
+_SOLVED: dict[str, tuple[Any, Any]] = {}
+
+
 def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
+    """The 3×3 gridworld's symbolic file for ``formula`` (solved once per formula; ``tamper``
+    returns a changed copy of the template pair, never changes it in place)."""
     from hrli.compiler.symbolic_export import symbolic_document
 
-    domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
-    task = parse_task(GRID_HEAD + f"robot: {formula}\n", "task.ltl", domain, problem)
-    assert task.robot is not None
-    automaton = translate(task.robot, tuple(n for n, _ in propositions(task)))
-    sp = build_symbolic_product(build_symbolic_domain(domain, problem, task), automaton)
-    pair = symbolic.synthesize(sp.game)
+    if formula not in _SOLVED:
+        domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
+        task = parse_task(GRID_HEAD + f"robot: {formula}\n", "task.ltl", domain, problem)
+        assert task.robot is not None
+        automaton = translate(task.robot, tuple(n for n, _ in propositions(task)))
+        sp = build_symbolic_product(build_symbolic_domain(domain, problem, task), automaton)
+        _SOLVED[formula] = (sp, symbolic.synthesize(sp.game))
+    sp, pair = _SOLVED[formula]
     if tamper is not None:
         pair = tamper(sp.game, pair)
     path = tmp_path / "t.bdd"
@@ -378,8 +385,13 @@ def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
     return path
 
 
+ALL_CHECKS = {"ownership", "region", "closure", "winning-complies", "compliant-wins",
+              "robot-moves", "human-moves", "status"}
+
+
 @pytest.mark.parametrize("formula", ["G F (adj & major)", "F G adj | G F diag",
-                                     "adj U (diag & X major)"])
+                                     "adj U (diag & X major)",
+                                     "(G F major -> G F diag) & G !(diag & !adj)"])
 def test_verify_symbolic_file(tmp_path: Path, formula: str) -> None:
     """Symbolic checks pass, and agree with the explicit verifier on the enumerated game."""
     from hrli.solver.symbolic_verify import verify_symbolic
@@ -387,8 +399,76 @@ def test_verify_symbolic_file(tmp_path: Path, formula: str) -> None:
     report = verify_symbolic(str(_symbolic_file(tmp_path, formula)))
     assert report.ok, report.render()
     assert report.explicit is not None and report.explicit.ok
-    names = {c.name for c in report.checks}
-    assert names == {"ownership", "region", "closure", "robot-moves", "human-moves", "status"}
+    assert {c.name for c in report.checks} == ALL_CHECKS
+    assert all(c.passed for c in report.checks)
+
+
+def _no_human_groups(game: Any, pair: Any) -> Any:
+    import dataclasses
+
+    return dataclasses.replace(pair, human=dataclasses.replace(pair.human, live_groups=()))
+
+
+def _no_robot_groups(game: Any, pair: Any) -> Any:
+    import dataclasses
+
+    return dataclasses.replace(pair, robot=dataclasses.replace(pair.robot, live_groups=()))
+
+
+def _human_co_live(game: Any, pair: Any) -> Any:
+    """Every human edge co-live: winning plays take human edges infinitely often."""
+    import dataclasses
+
+    human = game.vertices & -game.robot
+    co_live = tuple(human & mv.guard for mv in game.moves)
+    return dataclasses.replace(pair, human=dataclasses.replace(pair.human, co_live=co_live))
+
+
+def _human_unsafe(game: Any, pair: Any) -> Any:
+    """One human edge inside the region unsafe."""
+    import dataclasses
+
+    b = game.bdd
+    human = pair.cooperative & -game.robot
+    unsafe = list(pair.human.unsafe)
+    for k, mv in enumerate(game.moves):
+        x = b.pick(human & mv.guard, game.variables)
+        if x is not None:
+            unsafe[k] = unsafe[k] | b.minterm(x)
+            break
+    return dataclasses.replace(pair, human=dataclasses.replace(pair.human, unsafe=tuple(unsafe)))
+
+
+@pytest.mark.parametrize(("formula", "tamper", "failing"), [
+    # without the human's live groups the human can stall the robot (the paper's Example 2)
+    ("G F (adj & major)", _no_human_groups, "compliant-wins"),
+    ("G F (adj & major)", _human_co_live, "winning-complies"),
+    ("G F (adj & major)", _human_unsafe, "winning-complies"),
+])
+def test_verify_symbolic_play_level_checks(tmp_path: Path, formula: str, tamper: Any,
+                                           failing: str) -> None:
+    """(i) and (ii) by symbolic fixpoints fail exactly where the explicit verifier does."""
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    report = verify_symbolic(str(_symbolic_file(tmp_path, formula, tamper)))
+    assert report.check(failing).passed is False, report.render()
+    assert not report.explicit.check(failing).passed
+    for name in ("winning-complies", "compliant-wins"):
+        assert report.check(name).passed == report.explicit.check(name).passed, name
+
+
+@pytest.mark.parametrize("tamper", [_no_robot_groups, _no_human_groups])
+@pytest.mark.parametrize("formula", ["G F (adj & major)", "F G adj | G F diag",
+                                     "(G F major -> G F diag) & G !(diag & !adj)"])
+def test_verify_symbolic_agrees_on_dropped_groups(tmp_path: Path, formula: str,
+                                                  tamper: Any) -> None:
+    """A dropped live group may or may not break (ii) (the others can imply it); the
+    symbolic and the explicit verifier agree on every play-level check."""
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    report = verify_symbolic(str(_symbolic_file(tmp_path, formula, tamper)))
+    for name in ("winning-complies", "compliant-wins"):
+        assert report.check(name).passed == report.explicit.check(name).passed, name
 
 
 def test_verify_symbolic_catches_tampering(tmp_path: Path) -> None:
@@ -413,6 +493,23 @@ def test_verify_symbolic_catches_tampering(tmp_path: Path) -> None:
     report = verify_symbolic(str(_symbolic_file(tmp_path, formula, smaller_region)))
     failed = {c.name for c in report.checks if c.passed is False}
     assert "region" in failed and not report.explicit.check("region").passed
+
+
+def test_verify_symbolic_rejects_guard_parts_that_differ(tmp_path: Path) -> None:
+    """The runtime evaluates guard parts, the verifier the guard: they must agree."""
+    import json
+
+    from hrli.errors import TemplateFileError
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    path = _symbolic_file(tmp_path, "G F (adj & major)")
+    head, rest = path.read_text().split("\n", 1)
+    header = json.loads(head)
+    move = next(m for m in header["roots"]["moves"] if len(m.get("guard_parts", [])) > 1)
+    move["guard_parts"] = move["guard_parts"][:1]
+    path.write_text(json.dumps(header, separators=(",", ":")) + "\n" + rest)
+    with pytest.raises(TemplateFileError, match=r"guard parts do not conjoin"):
+        verify_symbolic(str(path))
 
 
 def test_count_is_exact_with_many_bdd_variables() -> None:
