@@ -1,19 +1,31 @@
-"""Symbolic against explicit: the N×N gridworld through both backends.
+"""Symbolic against explicit: the N×N gridworld through both backends, stage by stage.
 
 For each grid size the paper's gridworld task (``domains/gridworld``, the
 problem generated for N×N cells) is compiled by the explicit engine (where
-it fits: ``--explicit-max``) and by the symbolic one, each in its own child
-process, so that peak RSS is the backend's own.  Printed per run: reachable
-states (checked against the closed form Σ_{b,r≤3} n!/(b! r! (n−b−r)!), which
-depends on no engine), vertices, cooperative and zero-sum vertices, wall and
-CPU seconds (the machine is shared: CPU seconds are the comparable figure),
-seconds per stage, peak RSS, the CPU time per move of a Controller playing
-500 moves on the written file, and the symbolic/explicit CPU ratio.
-``--order name`` measures the BDD variable-order heuristic against the
-explicit engine's name order.  Usage::
+it fits: ``--explicit-max``) and by the symbolic one.  Every stage runs in a
+child process of its own, under a time limit of its own, so that peak RSS is
+the stage's own and a stage that does not finish is reported as such (and
+the stages after it as not run) instead of hanging the bench:
+
+* **compile**: PDDL and task to the templates file on disk (the file's
+  writing included);
+* **verify**: ``hrli verify`` on the file (symbolic files: the symbolic
+  verifier, with the explicit one on the enumerated game only where it has
+  at most 200,000 vertices);
+* **load**: ``hrli.load`` and a ``Controller`` on the file;
+* **play**: 500 moves of that Controller, the robot's choices and a seeded
+  random human, feedback asked at every human turn.
+
+Printed per stage: CPU seconds (the machine is shared: CPU seconds are the
+comparable figure), wall seconds and peak RSS; and per run the reachable
+states (checked against the closed form Σ_{b,r≤3} n!/(b! r! (n−b−r)!),
+which depends on no engine), vertices, cooperative and zero-sum vertices,
+the file's size and the symbolic/explicit CPU ratio of compile.  ``--order
+name`` measures the BDD variable-order heuristic against the explicit
+engine's name order.  Usage::
 
     python bench/symbolic.py                   # 3×3 … 5×5, explicit up to 4×4
-    python bench/symbolic.py --sizes 6 8 --explicit-max 0
+    python bench/symbolic.py --sizes 6 7 8 10 --explicit-max 0 --compile-timeout 1800
 """
 
 from __future__ import annotations
@@ -72,14 +84,88 @@ def task_text(n_side: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def play(path: Path, moves: int) -> float:
-    """CPU seconds per move of a Controller on the file: the robot's choices and a
-    seeded random human, feedback asked at every human turn."""
-    import random
+STAGES = ("compile", "verify", "load", "play")
 
+
+def _measure(run: Any) -> dict[str, Any]:
+    start, cpu = time.perf_counter(), time.process_time()
+    out = run()
+    out["seconds"] = round(time.perf_counter() - start, 2)
+    out["cpu_seconds"] = round(time.process_time() - cpu, 3)
+    out["peak_rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+    return out
+
+
+def stage_compile(backend: str, n_side: int, order: str, path: Path) -> dict[str, Any]:
+    """Compile the N×N task and write the templates file at ``path``."""
+    from hrli.compiler.export import write_atomic
+    from hrli.driver import compile_files
+
+    def run() -> dict[str, Any]:
+        work = path.parent
+        prob = work / "problem.pddl"
+        prob.write_text(problem_text(n_side))
+        task = work / "task.ltl"
+        task.write_text(task_text(n_side))
+        result = compile_files(str(GRID / "domain.pddl"), str(prob), str(task),
+                               backend=backend, variable_order=order,
+                               max_states=10**12, progress=False)
+        write_atomic(str(path), result.to_text() if backend == "symbolic" else result.to_json())
+        stats = result.stats
+        return {
+            "states": int(stats["states"]),
+            "vertices": int(stats["vertices"]),
+            "cooperative": int(stats["cooperative_vertices"]),
+            "zero_sum": int(stats["zero_sum_vertices"]),
+            "stages": {k: round(v, 2) for k, v in result.timings.items()},
+            "file_mb": round(path.stat().st_size / 2**20, 1),
+        }
+
+    return _measure(run)
+
+
+def stage_verify(backend: str, path: Path) -> dict[str, Any]:
+    """``hrli verify`` on the file: its verdict and, for symbolic files, its statistics."""
+    def run() -> dict[str, Any]:
+        if backend == "symbolic":
+            from hrli.solver.symbolic_verify import verify_symbolic
+
+            report = verify_symbolic(str(path))
+            failed = [c.name for c in report.checks if c.passed is False]
+            if report.explicit is not None:
+                failed += [f"explicit {c.name}" for c in report.explicit.failures]
+            return {"ok": report.ok, "failed": failed, "explicit_too": report.explicit is not None,
+                    "stats": report.stats}
+        from hrli.solver.verifier import load_templates, verify
+
+        report = verify(load_templates(str(path)))
+        return {"ok": report.ok, "failed": [c.name for c in report.failures],
+                "explicit_too": True, "stats": {}}
+
+    return _measure(run)
+
+
+def stage_load(path: Path) -> dict[str, Any]:
+    """``hrli.load`` and a Controller on the file."""
+    import hrli
+
+    return _measure(lambda: {"controller": type(hrli.Controller(hrli.load(path), alpha=0.05,
+                                                                 seed=1)).__name__})
+
+
+def stage_play(path: Path, moves: int) -> dict[str, Any]:
+    """CPU milliseconds per move of a Controller on the file."""
     import hrli
 
     ctrl = hrli.Controller(hrli.load(path), alpha=0.05, seed=1)
+    return _measure(lambda: {"ms_per_move": round(play(ctrl, moves) * 1000, 3)})
+
+
+def play(ctrl: Any, moves: int) -> float:
+    """CPU seconds per move of ``ctrl``: the robot's choices and a seeded
+    random human, feedback asked at every human turn."""
+    import random
+
     rng = random.Random(7)
     start = time.process_time()
     for _ in range(moves):
@@ -91,39 +177,46 @@ def play(path: Path, moves: int) -> float:
     return (time.process_time() - start) / moves
 
 
-def child(backend: str, n_side: int, order: str, moves: int = 500) -> dict[str, Any]:
-    from hrli.driver import compile_files
+def child(stage: str, backend: str, n_side: int, order: str, path: Path) -> dict[str, Any]:
+    """One stage in this (child) process."""
+    if stage == "compile":
+        return stage_compile(backend, n_side, order, path)
+    if stage == "verify":
+        return stage_verify(backend, path)
+    if stage == "load":
+        return stage_load(path)
+    return stage_play(path, 500)
 
-    with tempfile.TemporaryDirectory() as tmp:
-        prob = Path(tmp) / "problem.pddl"
-        prob.write_text(problem_text(n_side))
-        task = Path(tmp) / "task.ltl"
-        task.write_text(task_text(n_side))
-        start = time.perf_counter()
-        cpu = time.process_time()
-        result = compile_files(str(GRID / "domain.pddl"), str(prob), str(task),
-                               backend=backend, variable_order=order,
-                               max_states=10**9, progress=False)
-        seconds = time.perf_counter() - start
-        cpu = time.process_time() - cpu
-        path = Path(tmp) / ("t.bdd" if backend == "symbolic" else "t.json")
-        path.write_text(result.to_text() if backend == "symbolic" else result.to_json())
-        per_move = play(path, moves)
-    stats = result.stats
-    return {
-        "backend": backend,
-        "grid": n_side,
-        "order": order,
-        "states": int(stats["states"]),
-        "vertices": int(stats["vertices"]),
-        "cooperative": int(stats["cooperative_vertices"]),
-        "zero_sum": int(stats["zero_sum_vertices"]),
-        "seconds": round(seconds, 2),
-        "cpu_seconds": round(cpu, 2),
-        "ms_per_move": round(per_move * 1000, 3),
-        "stages": {k: round(v, 2) for k, v in result.timings.items()},
-        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
-    }
+
+def run_stage(stage: str, backend: str, n_side: int, order: str, path: Path,
+              timeout: float) -> dict[str, Any]:
+    """A stage in a child process: its measurements, or ``{"error": why}``."""
+    try:
+        out = subprocess.run(
+            [sys.executable, __file__, "--child", stage, backend, str(n_side), order, str(path)],
+            capture_output=True, text=True, timeout=timeout, check=True,
+        )
+    except subprocess.TimeoutExpired:
+        return {"error": f"not finished in {timeout:.0f} s (stopped)"}
+    except subprocess.CalledProcessError as exc:
+        last = (exc.stderr.strip().splitlines() or ["exit code " + str(exc.returncode)])[-1]
+        return {"error": f"failed: {last}"}
+    result: dict[str, Any] = json.loads(out.stdout)
+    return result
+
+
+def _cell(row: dict[str, Any], stage: str) -> str:
+    r = row.get(stage)
+    if r is None:
+        return "not run"
+    if "error" in r:
+        return r["error"]
+    text = f"{r['cpu_seconds']} CPU s ({r['seconds']} wall), {r['peak_rss_mb']} MB"
+    if stage == "verify":
+        text += "; " + ("all checks pass" if r["ok"] else "FAILED " + ", ".join(r["failed"]))
+    if stage == "play":
+        text = f"{r['ms_per_move']} ms/move; " + text
+    return text
 
 
 def main() -> int:
@@ -132,48 +225,53 @@ def main() -> int:
     parser.add_argument("--explicit-max", type=int, default=4,
                         help="largest N run on the explicit engine (default 4)")
     parser.add_argument("--order", default="object", choices=("object", "name"))
-    parser.add_argument("--timeout", type=float, default=1800.0)
-    parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--compile-timeout", type=float, default=1800.0,
+                        help="seconds (wall) for the compile stage (default 1800)")
+    parser.add_argument("--verify-timeout", type=float, default=1800.0,
+                        help="seconds (wall) for the verify stage (default 1800)")
+    parser.add_argument("--play-timeout", type=float, default=600.0,
+                        help="seconds (wall) for the load and the play stage each (default 600)")
+    parser.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        print(json.dumps(child(args.child[0], int(args.child[1]), args.child[2])))
+        stage, backend, n_side, order, path = args.child
+        print(json.dumps(child(stage, backend, int(n_side), order, Path(path))))
         return 0
-    print("| grid | backend | states (closed form) | vertices | coop | zero-sum | wall s "
-          "| CPU s | stages (wall) | peak MB | ms/move (CPU, 500 moves) "
-          "| symbolic/explicit (CPU) |")
+    timeouts = {"compile": args.compile_timeout, "verify": args.verify_timeout,
+                "load": args.play_timeout, "play": args.play_timeout}
+    print("| grid | backend | states (closed form) | vertices | coop | zero-sum | file MB "
+          "| compile | verify | load | play (500 moves) | symbolic/explicit compile CPU |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n_side in args.sizes:
         rows: dict[str, dict[str, Any]] = {}
         for backend in ("explicit", "symbolic"):
             if backend == "explicit" and n_side > args.explicit_max:
                 continue
-            try:
-                out = subprocess.run(
-                    [sys.executable, __file__, "--child", backend, str(n_side), args.order],
-                    capture_output=True, text=True, timeout=args.timeout, check=True,
-                )
-            except subprocess.TimeoutExpired:
-                print(f"| {n_side}×{n_side} | {backend} | timeout after {args.timeout:.0f} s "
-                      "| | | | | | | | | |", flush=True)
-                continue
-            except subprocess.CalledProcessError as exc:
-                print(f"| {n_side}×{n_side} | {backend} | failed: "
-                      f"{exc.stderr.strip().splitlines()[-1:]} | | | | | | | | | |", flush=True)
-                continue
-            row = json.loads(out.stdout)
+            row: dict[str, Any] = {}
+            with tempfile.TemporaryDirectory(prefix="hrli-bench-") as tmp:
+                path = Path(tmp) / ("t.templates.bdd" if backend == "symbolic" else "t.json")
+                for stage in STAGES:
+                    row[stage] = run_stage(stage, backend, n_side, args.order, path,
+                                           timeouts[stage])
+                    if "error" in row[stage]:
+                        break  # the later stages need this one's output
             rows[backend] = row
-            ok = "✓" if row["states"] == closed_form(n_side) else "✗"
+            comp = row["compile"]
+            counts = " | | | | "
             ratio = ""
-            if backend == "symbolic" and "explicit" in rows:
-                ratio = f"{row['cpu_seconds'] / max(rows['explicit']['cpu_seconds'], 1e-9):.2f}×"
-                same = all(rows["explicit"][k] == row[k]
-                           for k in ("states", "vertices", "cooperative", "zero_sum"))
-                ratio += " (same counts)" if same else " (COUNTS DIFFER)"
-            stages = " ".join(f"{k} {v}" for k, v in row["stages"].items())
-            print(f"| {n_side}×{n_side} | {backend} ({row['order']}) | {row['states']:,} {ok} | "
-                  f"{row['vertices']:,} | {row['cooperative']:,} | {row['zero_sum']:,} | "
-                  f"{row['seconds']} | {row['cpu_seconds']} | {stages} | {row['peak_rss_mb']} | "
-                  f"{row['ms_per_move']} | {ratio} |", flush=True)
+            if "error" not in comp:
+                ok = "✓" if comp["states"] == closed_form(n_side) else "✗ (closed form differs)"
+                counts = (f"{comp['states']:,} {ok} | {comp['vertices']:,} | "
+                          f"{comp['cooperative']:,} | {comp['zero_sum']:,} | {comp['file_mb']}")
+                other = rows.get("explicit", {}).get("compile", {})
+                if backend == "symbolic" and "cpu_seconds" in other:
+                    ratio = f"{comp['cpu_seconds'] / max(other['cpu_seconds'], 1e-9):.2f}×"
+                    same = all(other[k] == comp[k]
+                               for k in ("states", "vertices", "cooperative", "zero_sum"))
+                    ratio += " (same counts)" if same else " (COUNTS DIFFER)"
+            cells = " | ".join(_cell(row, s) for s in STAGES)
+            print(f"| {n_side}×{n_side} | {backend} ({args.order}) | {counts} | {cells} "
+                  f"| {ratio} |", flush=True)
     return 0
 
 

@@ -26,7 +26,7 @@ by symbolic fixpoints of its own:
 every state variable followed by its next copy.  The transition relation
 ``T(a, x, x') = ⋁_k [a = k] ∧ guard_k(x) ∧ ⋀_i x'_i ↔ f_{k,i}(x)`` (with
 ``f_{k,i} = x_i`` for the variables move k leaves alone) is built once, in
-clusters of moves of bounded size.  Spot's BuDDy binding cannot build the
+clusters of a few moves (:data:`CLUSTER_MOVES`).  Spot's BuDDy binding cannot build the
 ``bddPair`` a renaming needs, so ``Y(x)`` becomes ``Y(x')`` by the
 relational product ``∃x. Y(x) ∧ ⋀_i (x_i ↔ x'_i)`` with the identity
 relation (one ``bdd_appex``, linear in the size of ``Y`` for the interleaved
@@ -57,9 +57,12 @@ from hrli.solver.bdd import BDD, BddManager
 
 FORMAT = "hrli-symbolic-templates"
 DEFAULT_MAX_VERTICES = 200_000
-#: Largest BDD (nodes) of one cluster of the transition relation; moves are added to a
-#: cluster until it would grow beyond this.
-CLUSTER_NODES = 200_000
+#: Moves per cluster of the transition relation, and the largest cluster BDD (nodes).  One
+#: relation for all moves was twice as slow per pre-image as clusters of 4 to 16 moves on the
+#: 5×5 gridworld (101 moves; 0.19 s against 0.09–0.10 s a step on its largest sets), one
+#: relation per move about as fast as 8 but with 8 times the calls.
+CLUSTER_MOVES = 8
+CLUSTER_NODES = 50_000
 
 
 @dataclass
@@ -230,6 +233,7 @@ class _Game:
                                                                     strict=True))
         self.clusters: list[BDD] = []
         current = b.false
+        in_current = 0
         for k, m in enumerate(roots["moves"]):
             changed = dict(m["update"])
             rel = self.code[k] & self.guards[k]
@@ -238,10 +242,12 @@ class _Game:
                 value = f.root(changed[v]) if v in changed else b.var(v)
                 rel = rel & b.iff(nxt, value)
             grown = current | rel
-            if current != b.false and b.node_count(grown) > CLUSTER_NODES:
+            if in_current and (in_current == CLUSTER_MOVES or
+                               b.node_count(grown) > CLUSTER_NODES):
                 self.clusters.append(current)
-                grown = rel
+                grown, in_current = rel, 0
             current = grown
+            in_current += 1
         self.clusters.append(current)
         turn = b.var(h["turn_variable"])
         robot_turn = turn if h["objective"] == "human" else -turn
