@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from hrli.compiler.model import ground_atom
 from hrli.compiler.normalize import NF, NAnd, NEq, NLit, NOr, NQuant, free_variables
@@ -112,6 +112,56 @@ class FormulaTable:
         if len(children) == 1:
             return next(iter(children))
         return self._node(kind, tuple(sorted(children)))
+
+    def at_least(self, parts: Sequence[int], k: int) -> int:
+        """"At least ``k`` of ``parts`` hold", in O(n·k²) nodes of depth O(log n).
+
+        Divide and conquer over the halves L, R of ``parts``: at least j hold
+        in L ∪ R iff for some a, at least a hold in L and j − a in R.  A
+        balanced split keeps the DAG shallow (its evaluators recurse), and
+        "at least 1" of a segment is the plain disjunction of its parts, "all
+        of it" their conjunction.  Over literals of distinct atoms it has the
+        same literal children as the expanded disjunction over k-subsets
+        (those of the parts when one more part decides it, none otherwise),
+        so the constructors simplify both alike; :meth:`fewer_fail` is the
+        NNF dual.
+        """
+        return self._threshold(tuple(parts), k, OR)
+
+    def fewer_fail(self, parts: Sequence[int], k: int) -> int:
+        """"Fewer than ``k`` of ``parts`` fail": the NNF dual of :meth:`at_least` (the
+        negation of "at least k of the negated parts hold", with ∧ and ∨
+        exchanged and the constants swapped).
+        """
+        return self._threshold(tuple(parts), k, AND)
+
+    def _threshold(self, parts: tuple[int, ...], k: int, outer: str) -> int:
+        # outer = OR: at_least; outer = AND: its dual.  ``yes`` is the value
+        # of "at least 0", ``no`` that of "at least more than there are".
+        yes, no = (TRUE, FALSE) if outer == OR else (FALSE, TRUE)
+        join_outer = self.disj if outer == OR else self.conj
+        join_inner = self.conj if outer == OR else self.disj
+        memo: dict[tuple[int, int, int], int] = {}
+
+        def count(lo: int, hi: int, j: int) -> int:
+            if j <= 0:
+                return yes
+            if j > hi - lo:
+                return no
+            if hi - lo == 1:
+                return parts[lo]
+            key = (lo, hi, j)
+            found = memo.get(key)
+            if found is None:
+                mid = (lo + hi) // 2
+                terms = [
+                    join_inner((count(lo, mid, a), count(mid, hi, j - a)))
+                    for a in range(max(0, j - (hi - mid)), min(j, mid - lo) + 1)
+                ]
+                found = memo[key] = join_outer(terms)
+            return found
+
+        return count(0, len(parts), k)
 
     def negate(self, node: int) -> int:
         """The NNF negation of ``node`` (De Morgan down to the literals)."""
@@ -239,6 +289,16 @@ class GroundingBudget:
                 "variables, e.g. keep a count in a fluent)"
             )
 
+    def count(self, f: NQuant, domain: tuple[str, ...]) -> None:
+        """A counting quantifier (grounded as a threshold) visits each of its
+        ``domain``'s objects once: check their number against the limit."""
+        if len(domain) > self.limit:
+            raise GroundingLimit(
+                f"grounding stopped: {self.context} has a counting quantifier over "
+                f"{describe_quantifier(f)}, which visits {len(domain):,} objects, more than "
+                f"the limit of {self.limit:,} (raise it with --max-ground)"
+            )
+
     def enumerate(self, what: str, domains: list[tuple[str, ...]]) -> None:
         """A schema's parameters enumerated over their types (no body atom binds them)."""
         size = math.prod(len(d) for d in domains)
@@ -314,6 +374,11 @@ class Instantiator:
         self._memo: dict[tuple[int, tuple[str, ...]], int] = {}
         self._keep: list[NF] = []  # keeps memo keys' objects alive (ids stay valid)
         self.budget = GroundingBudget()
+        #: Whether counting quantifiers are grounded as thresholds (see
+        #: :meth:`_counting`); off, every quantifier is expanded assignment
+        #: by assignment (the tests compare the two).
+        self.count_thresholds = True
+        self._counted: dict[int, NLit | None] = {}
 
     def domain_of(self, types: tuple[str, ...]) -> tuple[str, ...]:
         """The objects of any of ``types`` (``either``), sorted."""
@@ -368,6 +433,9 @@ class Instantiator:
                     return TRUE
                 parts.append(g)
             return table.disj(parts)
+        counted = self._counting(f) if self.count_thresholds else None
+        if counted is not None:
+            return self._ground_counting(f, counted, env)
         # A quantifier: the conjunction (∀) or disjunction (∃) of the body
         # over every assignment of its variables to objects of their types.
         names = [v for v, _ in f.variables]
@@ -384,3 +452,90 @@ class Instantiator:
                 return stop
             parts.append(g)
         return table.conj(parts) if f.universal else table.disj(parts)
+
+    def _counting(self, f: NQuant) -> NLit | None:
+        """The literal counted by ``f`` if ``f`` is a *counting quantifier*, else None.
+
+        ``∃ x1…xk. ⋀ P(…xi…) ∧ ⋀_{i<j} xi ≠ xj`` (k ≥ 2 variables of one
+        type, one literal per variable, all of one predicate and polarity
+        and alike but for their variable, every pair of variables distinct)
+        says "at least k objects o have P(…o…)"; its NNF dual ``∀ x1…xk.
+        ⋁ ¬P(…xi…) ∨ ⋁ xi = xj`` says "fewer than k objects have P(…o…)",
+        e.g. the gridworld's "no three cells of my colour".  Grounded by
+        :meth:`FormulaTable.at_least` it takes n objects and O(n·k²) nodes,
+        where the expansion takes n^k assignments.  The literal returned is
+        the one of the first variable; its other arguments are constants or
+        variables bound outside ``f``.
+        """
+        key = id(f)
+        if key in self._counted:
+            return self._counted[key]
+        found = _counted_literal(f)
+        self._counted[key] = found
+        self._keep.append(f)
+        return found
+
+    def _ground_counting(self, f: NQuant, literal: NLit, env: Mapping[str, str]) -> int:
+        """A counting quantifier (:meth:`_counting`) as a threshold over its n objects."""
+        domain = self.domain_of(f.variables[0][1])
+        self.budget.count(f, domain)
+        variable = f.variables[0][0]
+        inner = dict(env)
+        leaves = []
+        for obj in domain:
+            self.budget.spend()
+            inner[variable] = obj
+            leaves.append(self.ground(literal, inner))
+        k = len(f.variables)
+        if f.universal:
+            return self.formulas.fewer_fail(leaves, k)
+        return self.formulas.at_least(leaves, k)
+
+
+def _flat_parts(f: NF, kind: type[NAnd] | type[NOr]) -> list[NF]:
+    """The parts of the junction ``f`` of ``kind``, nested junctions of that kind flattened."""
+    if not isinstance(f, kind):
+        return [f]
+    out: list[NF] = []
+    for p in f.parts:
+        out += _flat_parts(p, kind)
+    return out
+
+
+def _counted_literal(f: NQuant) -> NLit | None:
+    """See :meth:`Instantiator._counting` (the pattern match, no caching)."""
+    names = [v for v, _ in f.variables]
+    k = len(names)
+    if k < 2 or len(set(names)) != k or len({types for _, types in f.variables}) != 1:
+        return None
+    # ∃: a conjunction with x ≠ y; ∀ (the dual): a disjunction with x = y.
+    parts = _flat_parts(f.body, NOr if f.universal else NAnd)
+    bound = set(names)
+    literal_of: dict[str, NLit] = {}
+    pairs: set[frozenset[str]] = set()
+    for p in parts:
+        if isinstance(p, NEq):
+            if p.negated == f.universal or p.left not in bound or p.right not in bound:
+                return None
+            if p.left == p.right:
+                return None
+            pairs.add(frozenset((p.left, p.right)))
+        elif isinstance(p, NLit):
+            mentioned = {a for a in p.args if a in bound}
+            if len(mentioned) != 1:
+                return None
+            (v,) = mentioned
+            if v in literal_of:
+                return None
+            literal_of[v] = p
+        else:
+            return None
+    if len(literal_of) != k or len(pairs) != k * (k - 1) // 2:
+        return None
+    first = literal_of[names[0]]
+    for v in names[1:]:
+        lit = literal_of[v]
+        renamed = tuple(names[0] if a == v else a for a in lit.args)
+        if (lit.predicate, renamed, lit.negated) != (first.predicate, first.args, first.negated):
+            return None
+    return first

@@ -1,14 +1,17 @@
 """The gridworld on one row of ``cells`` cells: slow to ground on purpose.
 
-The domain's supply rule ``not (exists (?x ?y ?z - cell) …)`` expands over
-``cells³`` assignments and the task's ``adj`` over ``cells²`` pairs, so a few
-dozen cells ground for seconds (to signal hrli mid-grounding) and 109 cells
-exceed the default grounding budget.
+The task's ``adj`` expands over ``cells²`` pairs.  The domain's supply rule
+``not (exists (?x ?y ?z - cell) …)`` is a counting quantifier ("fewer than
+three blue cells"), which grounds over the ``cells`` objects; in the variant
+of :func:`mixed_supply_domain` it is not, and expands over ``cells³``
+assignments, so 109 cells exceed the default grounding budget.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+
+GRID_DOMAIN = Path(__file__).resolve().parents[1] / "domains" / "gridworld" / "domain.pddl"
 
 ROW_TASK = """players robot: place-blue remove-blue
 players human: place-red remove-red
@@ -30,3 +33,18 @@ def row_gridworld(directory: Path, cells: int) -> tuple[str, str]:
     task = directory / "row.ltl"
     task.write_text(ROW_TASK)
     return str(problem), str(task)
+
+
+def mixed_supply_domain(directory: Path) -> str:
+    """The gridworld domain with place-blue's supply rule over two predicates.
+
+    ``(blue ?x) (blue ?y) (red ?z)`` instead of three blue cells: the
+    quantifier counts nothing, so the grounder expands it over every
+    assignment (what the grounding budget bounds).
+    """
+    text = GRID_DOMAIN.read_text()
+    rule = "(and (blue ?x) (blue ?y) (blue ?z)"
+    assert text.count(rule) == 1
+    path = directory / "mixed-supply.pddl"
+    path.write_text(text.replace(rule, "(and (blue ?x) (blue ?y) (red ?z)"))
+    return str(path)

@@ -1,9 +1,11 @@
 """Grounding has a budget of its own: ``--max-states`` starts too late to bound it.
 
 Reproducer: the gridworld's ``not (exists (?x ?y ?z - cell) …)`` supply rule on
-a row of 109 cells grounds over 109³ assignments before a single state is
-explored; with ``--max-states 1000`` it took 52 s and 1 GB.  Now it stops at
-once, naming the action and the quantifier.
+a row of 109 cells grounded over 109³ assignments before a single state was
+explored; with ``--max-states 1000`` it took 52 s and 1 GB.  That rule is now
+a counting quantifier, grounded over the 109 cells; a quantifier that must be
+expanded (the rule over two predicates) stops at once, naming the action and
+the quantifier.
 """
 
 from __future__ import annotations
@@ -11,11 +13,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from row_grid import row_gridworld
+from row_grid import mixed_supply_domain, row_gridworld
 
 from hrli.cli import main
 from hrli.compiler.ground_formula import GroundingBudget, GroundingLimit, describe_quantifier
-from hrli.compiler.normalize import NLit, NQuant
+from hrli.compiler.normalize import NEq, NLit, NOr, NQuant
 from hrli.compiler.pddl import MAX_NAME_LENGTH, load_pddl
 from hrli.errors import PDDLSyntaxError
 
@@ -27,7 +29,7 @@ def test_a_quantifier_beyond_the_budget_stops_grounding_at_once(
 ) -> None:
     problem, task = row_gridworld(tmp_path, 109)
     out = tmp_path / "out.json"
-    argv = ["compile", str(GRID / "domain.pddl"), problem, task, "--max-states", "1000",
+    argv = ["compile", mixed_supply_domain(tmp_path), problem, task, "--max-states", "1000",
             "-o", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err
@@ -36,9 +38,32 @@ def test_a_quantifier_beyond_the_budget_stops_grounding_at_once(
     assert not out.exists()
 
 
+def test_a_counting_quantifier_is_charged_its_objects(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # The bundled supply rule on the 109-cell row: 109 objects, not 109³.
+    problem, task = row_gridworld(tmp_path, 109)
+    argv = ["compile", str(GRID / "domain.pddl"), problem, task, "--max-states", "1000",
+            "--max-ground", "1000", "-o", str(tmp_path / "out.json")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "grounding stopped" not in err and "state limit reached" in err
+
+
+def test_a_counting_quantifier_beyond_the_limit_is_named() -> None:
+    x, y = ("?x#1", ("cell",)), ("?y#2", ("cell",))
+    q = NQuant(True, (x, y), NOr((NLit("blue", ("?x#1",), True),
+                                  NLit("blue", ("?y#2",), True), NEq("?x#1", "?y#2"))))
+    budget = GroundingBudget(limit=100)
+    budget.count(q, ("c",) * 100)  # allowed
+    with pytest.raises(GroundingLimit, match=r"counting quantifier over \(\?x \?y - cell\), "
+                       "which visits 101 objects, more than the limit of 100"):
+        budget.count(q, ("c",) * 101)
+
+
 def test_max_ground_sets_the_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    files = [str(GRID / "domain.pddl"), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
-    # 9 cells: the supply rule expands over 9³ = 729 assignments.
+    files = [mixed_supply_domain(tmp_path), str(GRID / "problem.pddl"), str(GRID / "task.ltl")]
+    # 9 cells: the mixed supply rule expands over 9³ = 729 assignments.
     assert main(["compile", *files, "--max-ground", "700", "-o", str(tmp_path / "a.json")]) == 2
     assert "9 × 9 × 9 = 729 assignments, more than the limit of 700" in capsys.readouterr().err
     assert main(["compile", *files, "--max-ground", "729", "-o", str(tmp_path / "b.json")]) == 0

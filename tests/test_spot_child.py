@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from row_grid import row_gridworld
+from row_grid import mixed_supply_domain, row_gridworld
 
 pytest.importorskip("spot")
 
@@ -102,16 +102,17 @@ def _alive(pid: int) -> bool:
     ("name", "code"), [("SIGTERM", 143), ("SIGHUP", 129), ("SIGINT", 130), ("SIGKILL", -9)]
 )
 def test_the_child_dies_with_hrli(name: str, code: int, tmp_path: Path) -> None:
-    # A 40-cell row grounds for seconds (the quantifier of 'adj' over cell
-    # pairs), long enough to signal hrli mid-grounding with Spot's child alive.
-    problem, task = row_gridworld(tmp_path, 40)
+    # A 50-cell row with the supply rule over two predicates grounds for
+    # seconds (50³ assignments expanded), long enough to signal hrli
+    # mid-grounding with Spot's child alive.
+    problem, task = row_gridworld(tmp_path, 50)
     proc = subprocess.Popen(
         [
             sys.executable,
             "-m",
             "hrli",
             "compile",
-            str(GRID / "domain.pddl"),
+            mixed_supply_domain(tmp_path),
             str(problem),
             str(task),
             "--max-states",
