@@ -3,8 +3,9 @@
 The stages themselves are composed in :mod:`hrli.driver` (docs/symbolic.md).
 ``backend="auto"`` counts the reachable states symbolically (cheap: seconds
 even for billions of states) and estimates what the explicit engine would
-need; if that exceeds the memory available on this machine, the symbolic
-backend runs.
+need from the measured stage budgets of :mod:`hrli.compiler.budget`; if
+that exceeds the memory available on this machine, the symbolic backend
+runs.
 """
 
 from __future__ import annotations
@@ -16,11 +17,6 @@ from typing import Any
 from hrli.errors import HrliError
 
 BACKENDS = ("explicit", "symbolic", "auto")
-
-#: Peak bytes per reachable state of the explicit pipeline (ground, product,
-#: solve, export), measured on the 5×5 gridworld: 9.5 GB for 4.8 M states.
-EXPLICIT_BYTES_PER_STATE = 2_000
-
 
 def available_memory() -> int:
     """Bytes of memory available now (``MemAvailable``), else physical memory."""
