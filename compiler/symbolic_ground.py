@@ -17,7 +17,15 @@ A_r ⊎ A_h, AP, L⟩):
   in PDDL and in task propositions mostly relate the atoms of one object
   (``occupied(c) := blue(c) | red(c)``, "the cell is empty"), and a counting
   threshold over per-object formulas then has a BDD linear in the number of
-  objects.  ``bench/symbolic.py --order`` measures it against the name order.
+  objects.  The objects themselves are ordered by the problem's structure,
+  not their names: breadth-first over the graph of the static facts that
+  relate them (``neighbour c11 c12``), from a least-connected object
+  (Cuthill & McKee, *Reducing the bandwidth of sparse symmetric matrices*,
+  ACM National Conference 1969).  Related objects (the cells around a
+  cell) then sit within about one breadth-first layer of each other, which
+  keeps the BDDs of formulas relating them (``adj``: no two neighbours
+  occupied) narrow whatever the objects are called.
+  ``bench/symbolic.py --order`` measures it against the name order.
 * **Each ground action is a move**: its precondition as a BDD (the explicit
   grounder's formula DAG converted node by node: quantifiers are already
   expanded over the finite objects, static atoms and equalities decided),
@@ -48,6 +56,7 @@ where the game's vertices are.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -74,15 +83,64 @@ def next_name(v: str) -> str:
 def variable_order(gt: GroundTask, order: str = "object") -> list[int]:
     """The fluent atoms in BDD order (see the module docstring).
 
-    ``"object"``: by argument tuple, then predicate; ``"name"``: by PDDL name
-    (the explicit engine's bit order).
+    ``"object"``: by argument tuple, each object by its rank in
+    :func:`object_ranks`, then predicate; ``"name"``: by PDDL name (the
+    explicit engine's bit order).
     """
     fluents = list(gt.fluents)
     if order == "name":
         return fluents
     if order != "object":
         raise ValueError(f"unknown variable order {order!r} (one of {', '.join(ORDERS)})")
-    return sorted(fluents, key=lambda a: (gt.atoms.atoms[a][1], gt.atoms.atoms[a][0]))
+    rank = object_ranks(gt)
+
+    def key(a: int) -> tuple[tuple[int, ...], str]:
+        predicate, args = gt.atoms.atoms[a]
+        return tuple(rank[o] for o in args), predicate
+
+    return sorted(fluents, key=key)
+
+
+def object_ranks(gt: GroundTask) -> dict[str, int]:
+    """Every object's position in the Cuthill–McKee order of the static-fact graph.
+
+    Two objects are adjacent when a true static fact has both as arguments.
+    Components are taken in order of their first object by name; each is
+    visited breadth-first from its object of fewest neighbours, neighbours
+    in order of (number of neighbours, name).  Names break every tie, so the
+    order is deterministic.
+    """
+    names = sorted({o for objs in gt.objects.values() for o in objs}
+                   | {o for a in gt.fluents for o in gt.atoms.atoms[a][1]})
+    adjacent: dict[str, set[str]] = {o: set() for o in names}
+    for _predicate, args in sorted(gt.static_true):
+        for u in args:
+            for v in args:
+                if u != v:
+                    adjacent[u].add(v)
+
+    def weight(o: str) -> tuple[int, str]:
+        return len(adjacent[o]), o
+
+    rank: dict[str, int] = {}
+    for first in names:
+        if first in rank:
+            continue
+        component = {first}
+        stack = [first]
+        while stack:
+            for v in adjacent[stack.pop()]:
+                if v not in component:
+                    component.add(v)
+                    stack.append(v)
+        start = min(component, key=weight)
+        rank[start] = len(rank)
+        queue = deque([start])
+        while queue:
+            for v in sorted(adjacent[queue.popleft()] - rank.keys(), key=weight):
+                rank[v] = len(rank)
+                queue.append(v)
+    return rank
 
 
 @dataclass(frozen=True, eq=False)
