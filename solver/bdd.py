@@ -5,9 +5,11 @@ symbolic backend's own workload — one transition BDD per ground action of the
 N×N gridworld, partitioned forward reachability and one backward fixpoint —
 it was 5–10× faster than CUDD through ``dd.cudd`` and used less memory, and
 Spot is a dependency already.  Spot's binding has no ``bddPair`` constructor,
-so renaming is done by :func:`BddManager.rename` with one ``bdd_compose`` per
-variable (the target variable is never in the support, so it is a renaming),
-and it has no dynamic reordering: the variable order is chosen once
+so renaming is done either by :func:`BddManager.rename` with one
+``bdd_compose`` per variable (the target variable is never in the support, so
+it is a renaming) or, for many variables at once, by :func:`BddManager.shift`,
+a relational product with the identity relation; and it has no dynamic
+reordering: the variable order is chosen once
 (:mod:`hrli.compiler.symbolic_ground` documents the heuristic).
 
 BuDDy is one global package per process, shared with Spot: each manager asks
@@ -100,6 +102,28 @@ class BddManager:
     def and_exist(self, u: BDD, v: BDD, cube: BDD) -> BDD:
         """``∃cube. u ∧ v`` in one pass (BuDDy's relational product)."""
         return self.b.bdd_appex(u, v, self.b.bddop_and, cube)
+
+    def identity(self, pairs: Sequence[tuple[str, str]]) -> BDD:
+        """``⋀ (src ↔ dst)`` over ``pairs``: the identity relation, for
+        :meth:`shift`.  With each ``dst`` next to its ``src`` in the order it
+        has three nodes per pair; it is built from the bottom of the order up
+        so that every conjunction is with a smaller BDD."""
+        out = self.true
+        for src, dst in sorted(pairs, key=lambda p: -min(self.level(p[0]), self.level(p[1]))):
+            out = out & self.b.bdd_biimp(self.var(src), self.var(dst))
+        return out
+
+    def shift(self, u: BDD, identity: BDD, sources: BDD) -> BDD:
+        """``u`` renamed along ``identity`` (from :meth:`identity`), in one pass.
+
+        ``u[src := dst] = ∃src. u ∧ ⋀(src ↔ dst)`` when no ``dst`` is in the
+        support of ``u``; ``sources`` is the cube of the ``src`` variables.
+        Spot's binding of BuDDy cannot build the ``bddPair`` that
+        ``bdd_replace`` needs, and this relational product does the same
+        renaming in one ``bdd_appex``: with interleaved variables it is linear
+        in the size of ``u``, where :meth:`rename` takes one pass per variable.
+        """
+        return self.b.bdd_appex(u, identity, self.b.bddop_and, sources)
 
     def rename(self, u: BDD, pairs: Sequence[tuple[str, str]]) -> BDD:
         """``u`` with each variable ``src`` replaced by ``dst`` (``dst`` ∉ support)."""

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from hrli.solver.bdd import BDD, BddManager
 from hrli.solver.game import HUMAN, ROBOT
@@ -77,6 +78,26 @@ class _Preimage:
     rel: BDD | None
     next_cube: BDD
     pairs: tuple[tuple[str, str], ...]
+
+
+@dataclass(frozen=True)
+class _Relation:
+    """The transition relation for :meth:`SymbolicGame.pre`: the moves'
+    relations with frame conditions (``x' ⇔ x`` for the unchanged variables),
+    over the current variables and all next copies, joined into clusters of
+    consecutive moves of at most about :data:`CLUSTER_NODES` nodes, each
+    restricted to sources in the game's vertices (measured 3× faster
+    pre-images on the gridworld than the unrestricted relation, whose
+    results range over unreachable assignments too)."""
+
+    identity: BDD  # ⋀ x ⇔ x' over the game's variables
+    current: BDD  # cube of the current-state variables
+    next: BDD  # cube of their next copies
+    clusters: tuple[BDD, ...]
+
+
+#: A cluster of the transition relation is closed once it has this many nodes.
+CLUSTER_NODES = 50_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,15 +212,18 @@ class SymbolicGame:
         b = self.bdd
         shared_pairs = self._shared_pairs  # type: ignore[attr-defined]
         shifted = b.rename(target, shared_pairs) if shared_pairs else target
-        out = []
-        for pre in self._pre:
-            y = b.cofactor(shifted, pre.constants, pre.constant_vars)
-            if pre.rel is not None:
-                y = b.and_exist(pre.rel, b.rename(y, pre.pairs), pre.next_cube)
-            if shared_pairs:
-                y = b.and_exist(y, self._shared_rel, self._shared_cube)  # type: ignore[attr-defined]
-            out.append(pre.guard & y)
-        return tuple(out)
+        return tuple(pre.guard & self._successor_in(shifted, pre) for pre in self._pre)
+
+    def _successor_in(self, shifted: BDD, pre: _Preimage) -> BDD:
+        """Where the move of ``pre`` leads into the target (``shifted``: the
+        target with the shared bits on their next copies; see :meth:`into`)."""
+        b = self.bdd
+        y = b.cofactor(shifted, pre.constants, pre.constant_vars)
+        if pre.rel is not None:
+            y = b.and_exist(pre.rel, b.rename(y, pre.pairs), pre.next_cube)
+        if self._shared_pairs:  # type: ignore[attr-defined]
+            y = b.and_exist(y, self._shared_rel, self._shared_cube)  # type: ignore[attr-defined]
+        return y
 
     def post(self, source: BDD) -> BDD:
         """The successors of ``source``: ``∃x_M. source ∧ T``, renamed back."""
@@ -213,35 +237,104 @@ class SymbolicGame:
         """The vertices with an edge in ``edges``."""
         return self.vertices & self.bdd.disj(edges)
 
+    def edges_into(self, target: BDD, sources: BDD) -> EdgeSet:
+        """The edges from ``sources`` whose successor is in ``target``:
+        ``sources ∧ into(target)`` by move, skipping the moves not enabled
+        anywhere in ``sources`` (a layer of the template construction is
+        small next to the moves' guards)."""
+        b = self.bdd
+        shared_pairs = self._shared_pairs  # type: ignore[attr-defined]
+        shifted = b.rename(target, shared_pairs) if shared_pairs else target
+        out = []
+        for pre in self._pre:
+            start = sources & pre.guard
+            if start != b.false:
+                start = start & self._successor_in(shifted, pre)
+            out.append(start)
+        return tuple(out)
+
+    # --- the vertex-level step ------------------------------------------------
+    @cached_property
+    def _relation(self) -> _Relation:
+        """The moves' transition relations, joined into clusters (built on first use)."""
+        b = self.bdd
+        pairs = [(v, self.next_of[v]) for v in self.variables]
+        identity = b.identity(pairs)
+        clusters: list[BDD] = []
+        cluster = b.false
+        for mv in self.moves:
+            update = (*mv.update, *self.shared)
+            frame = b.exist(identity, b.cube(self.next_of[v] for v, _ in update))
+            rel = mv.guard & b.conj(
+                [b.iff(b.var(self.next_of[v]), f) for v, f in update] + [frame]
+            )
+            cluster = cluster | rel
+            if b.node_count(cluster) > CLUSTER_NODES:
+                clusters.append(cluster & self.vertices)
+                cluster = b.false
+        if cluster != b.false or not clusters:
+            clusters.append(cluster & self.vertices)
+        return _Relation(
+            identity,
+            b.cube(self.variables),
+            b.cube(self.next_of[v] for v in self.variables),
+            tuple(clusters),
+        )
+
+    def pre(self, target: BDD) -> BDD:
+        """The vertices with a successor in ``target``, as the relational
+        product ``∃x'. T(x, x') ∧ target(x')`` of each cluster.
+
+        ``target`` is moved onto the next-state copies once, by a relational
+        product with the identity relation (:meth:`BddManager.shift`).
+        """
+        b = self.bdd
+        rel = self._relation
+        shifted = b.shift(target, rel.identity, rel.current)
+        return b.disj(b.and_exist(c, shifted, rel.next) for c in rel.clusters)
+
     # --- closures ----------------------------------------------------------
     def ex(self, target: BDD, mask: BDD) -> BDD:
         """Vertices of ``mask`` with a successor in ``target ∧ mask``."""
-        return mask & self.sources(self.into(target & mask))
+        return mask & self.pre(target & mask)
 
-    def universal_pre(self, region: BDD, mask: BDD, into_mask: EdgeSet | None = None) -> BDD:
+    def universal_pre(self, region: BDD, mask: BDD) -> BDD:
         """Vertices of ``mask`` with a successor in ``region`` and all their
-        successors inside ``mask`` in ``region`` (``region ⊆ mask``).
+        successors inside ``mask`` in ``region`` (``region ⊆ mask``)."""
+        return mask & self.pre(region) & -self.pre(mask & -region)
 
-        An edge into ``mask`` but not into ``region`` is ``into(mask)_k ∧
-        ¬into(region)_k`` (successors are unique), so with ``into_mask``
-        computed once per closure each step needs one ``into``, not two.
+    def close(
+        self, region: BDD, pre_region: BDD, mask: BDD, existential: BDD | None = None
+    ) -> tuple[BDD, BDD, BDD]:
+        """The least superset of ``region`` (⊆ ``mask``) closed under: a vertex
+        of ``mask`` with a successor in the set joins if it is in
+        ``existential``, or if all its successors inside ``mask`` are in the set.
+
+        ``pre_region`` is ``pre(region)``; it is kept up to date by the
+        pre-image of each new layer only (``pre`` distributes over union), so
+        each step costs one pre-image of the layer and, if some candidate is
+        universal, one of the vertices still outside.  Returns the closed
+        set, its ``pre`` and the *pending* vertices: those of ``mask`` outside
+        the set with a successor in it (none of which can join).
         """
-        into_region = self.into(region)
-        if into_mask is None:
-            into_mask = self.into(mask)
-        some = self.sources(into_region)
-        escape = self.bdd.disj(m & -r for m, r in zip(into_mask, into_region, strict=True))
-        return mask & some & -escape
-
-    def force_closure(self, target: BDD, mask: BDD, into_mask: EdgeSet | None = None) -> BDD:
-        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
-        into_mask = self.into(mask) if into_mask is None else into_mask
-        region = target & mask
+        b = self.bdd
         while True:
-            grown = region | self.universal_pre(region, mask, into_mask)
-            if grown == region:
-                return region
-            region = grown
+            candidates = mask & -region & pre_region
+            if candidates == b.false:
+                return region, pre_region, candidates
+            universal = candidates if existential is None else candidates & -existential
+            joined = candidates
+            if universal != b.false:
+                joined = candidates & -(universal & self.pre(mask & -region))
+            if joined == b.false:
+                return region, pre_region, candidates
+            region = region | joined
+            pre_region = pre_region | self.pre(joined)
+
+    def force_closure(self, target: BDD, mask: BDD) -> BDD:
+        """Vertices of ``mask`` from which every path inside ``mask`` reaches ``target``."""
+        region = target & mask
+        return self.close(region, self.pre(region), mask)[0]
 
     def _reach(self, start: BDD, mask: BDD) -> BDD:
         """``μY. start ∨ EX_mask(Y)``, expanding only the newest layer each step
@@ -258,17 +351,8 @@ class SymbolicGame:
 
     def attractor(self, target: BDD, player: int, mask: BDD) -> BDD:
         """``Attr_player(target)`` inside ``mask`` (Zielonka 1998, Def. 2.2)."""
-        mine = self.owned_by(player)
-        into_mask = self.into(mask)
         region = target & mask
-        while True:
-            into_region = self.into(region)
-            some = self.sources(into_region)
-            escape = self.bdd.disj(m & -r for m, r in zip(into_mask, into_region, strict=True))
-            grown = region | (mask & some & (mine | -escape))
-            if grown == region:
-                return region
-            region = grown
+        return self.close(region, self.pre(region), mask, self.owned_by(player))[0]
 
     def cooperative_safety(self, safe: BDD, mask: BDD) -> BDD:
         """Vertices of ``mask`` from which some infinite path stays in ``safe``."""
@@ -287,7 +371,6 @@ class SymbolicGame:
             if y == z:
                 return z
             z = y
-
 
 
 # --- Zielonka ----------------------------------------------------------------
@@ -365,32 +448,35 @@ class SymbolicTemplatePair:
 
 class _Layers:
     """The explicit :class:`hrli.solver.attractor.ForceLayers` on BDDs: a
-    force closure inside ``mask`` grown by chosen layers of vertices."""
+    force closure inside ``mask`` grown by chosen layers of vertices.  Like
+    the explicit one it is incremental: the closure keeps ``pre(region)``
+    and extends it by each new layer's pre-image only."""
 
     def __init__(self, game: SymbolicGame, mask: BDD, seed: BDD) -> None:
         self.game = game
         self.mask = mask
-        self.into_mask = game.into(mask)  # once for every layer's closure
-        self.region = game.bdd.false
+        b = game.bdd
+        self.region = self.pre_region = self._pending = b.false
         self.add(seed & mask)
 
     def add(self, vertices: BDD) -> None:
-        self.region = self.game.force_closure(self.region | vertices, self.mask,
-                                              self.into_mask)
+        g = self.game
+        new = vertices & -self.region
+        self.region, self.pre_region, self._pending = g.close(
+            self.region | new, self.pre_region | g.pre(new), self.mask
+        )
 
     def pending(self, player: int | None) -> BDD:
         """Vertices of ``mask`` outside the region with an edge into it (of ``player``)."""
-        g = self.game
-        out = self.mask & -self.region & g.sources(g.into(self.region))
-        if player is not None:
-            out = out & g.owned_by(player)
-        return out
+        if player is None:
+            return self._pending
+        return self._pending & self.game.owned_by(player)
 
     def edges_into_region(self, vertices: BDD) -> EdgeSet:
-        return tuple(vertices & e for e in self.game.into(self.region))
+        return self.game.edges_into(self.region, vertices)
 
     def edges_not_into_region(self, vertices: BDD) -> EdgeSet:
-        return tuple(vertices & e for e in self.game.into(self.mask & -self.region))
+        return self.game.edges_into(self.mask & -self.region, vertices)
 
 
 def _union(a: EdgeSet, b: EdgeSet) -> EdgeSet:
@@ -456,7 +542,7 @@ def template_constraints(
             region = region | level_mask
             continue
         stay = game.cooperative_safety(region, level_mask)
-        leaving = tuple(stay & e for e in game.into(level_mask & -stay))
+        leaving = game.edges_into(level_mask & -stay, stay)
         co_live = _union(co_live, leaving)
         layers = _Layers(game, level_mask, stay)
         while True:
@@ -482,7 +568,7 @@ def synthesize(game: SymbolicGame) -> SymbolicTemplatePair:
             hint="make the game total (dead_end='wait' or 'lose')",
         )
     cooperative, co_live, groups = template_constraints(game)
-    unsafe = tuple(cooperative & e for e in game.into(game.vertices & -cooperative))
+    unsafe = game.edges_into(game.vertices & -cooperative, cooperative)
     robot_wins, _ = zielonka(game)
 
     def template(player: int) -> SymbolicTemplate:
