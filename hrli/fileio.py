@@ -464,30 +464,42 @@ def parse_node_table(name: str, body: bytes, n: int,
     table = raw[:end + 1] if n else raw[:0]
     if n and table[-1] != 10:
         table = np.append(table, np.uint8(10))
-    is_digit = (table >= 48) & (table <= 57)
-    is_space = table == 32
-    is_newline = table == 10
-    line_of = np.cumsum(is_newline) - is_newline  # the 0-based line of each character
+    line_end = newlines[:n]  # where each node line ends, in ``table``
 
-    def bad_line(mask: Any, what: str) -> None:
-        if mask.any():
-            raise _fail(name, int(line_of[int(np.argmax(mask))]) + 2, what)
+    def line_at(position: int) -> int:  # the file line of a character of the table
+        return int(np.searchsorted(line_end, position)) + 2
 
     shape = "expected 'id level low high' (four non-negative integers)"
-    bad_line(~(is_digit | is_space | is_newline), shape)
-    separator = is_space | is_newline
-    # every separator follows a digit: no empty line, no leading, doubled or trailing space
-    before = np.concatenate(([False], is_digit[:-1]))
-    bad_line(separator & ~before, shape)
-    spaces = np.bincount(line_of[is_space], minlength=n) if n else np.zeros(0, np.int64)
-    if n and (spaces != 3).any():
-        raise _fail(name, int(np.argmax(spaces != 3)) + 2, shape)
-    # numbers of at most 18 digits fit an int64
+    is_digit = (table >= 48) & (table <= 57)
+    separator = (table == 32) | (table == 10)
+    bad = ~(is_digit | separator)
+    if bad.any():
+        raise _fail(name, line_at(int(np.argmax(bad))), shape)
+    del bad
+    # The separators must be "space space space newline", line after line, each right after
+    # a digit (no empty line, no leading, doubled or trailing space).  No per-character line
+    # numbers: they would cost 8 bytes a character, a gigabyte for a 100 MB table.
     sep_at = np.flatnonzero(separator)
+    del separator
+    pattern = np.tile(np.array([32, 32, 32, 10], dtype=np.uint8), n)
+    common = min(len(sep_at), len(pattern))
+    wrong = table[sep_at[:common]] != pattern[:common]
+    follows = np.ones(common, dtype=bool)
+    at = sep_at[:common]
+    follows[at > 0] = is_digit[at[at > 0] - 1]
+    follows[at == 0] = False
+    wrong |= ~follows
+    if wrong.any():
+        raise _fail(name, line_at(int(sep_at[int(np.argmax(wrong))])), shape)
+    if len(sep_at) != len(pattern):
+        raise _fail(name, line_at(int(sep_at[common])) if len(sep_at) > common else n + 1,
+                    shape)
+    del is_digit, wrong, follows, pattern
+    # numbers of at most 18 digits fit an int64
     lengths = np.diff(np.concatenate(([-1], sep_at))) - 1
     if len(lengths) and lengths.max() > 18:
-        raise _fail(name, int(line_of[int(sep_at[int(np.argmax(lengths > 18))])]) + 2,
-                   "a number too large for a node table")
+        raise _fail(name, line_at(int(sep_at[int(np.argmax(lengths > 18))])),
+                    "a number too large for a node table")
     rest = raw[end + 1 if n else 0:]
     if np.any((rest != 10) & (rest != 32) & (rest != 13)):
         raise _fail(name, n + 2, f"text after the {n} node lines the header announces")
