@@ -39,6 +39,7 @@ positive probability, so the choice is still adaptive.
 from __future__ import annotations
 
 import random
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,18 +56,24 @@ class Choice:
     options: int  # how many edges the choice was drawn from
 
 
+def _tiers(t: Templates, tpl: PlayerTemplate, v: int) -> Iterator[list[int]]:
+    """The tiers one at a time: a later tier's flags are looked up only when asked for (on a
+    symbolic file each flag is a BDD walk, and the first tier is almost always non-empty)."""
+    out = [int(e) for e in t.out_edges(v)]
+    yield [e for e in out if not (tpl.unsafe[e] or tpl.co_live[e])]
+    yield [e for e in out if not tpl.unsafe[e]]
+    yield [e for e in out if t.cooperative[t.target[e]]]
+    yield out
+
+
 def candidate_tiers(t: Templates, tpl: PlayerTemplate, v: int) -> list[list[int]]:
     """The four fallback tiers of the module docstring for vertex ``v``."""
-    out = [int(e) for e in t.out_edges(v)]
-    allowed = [e for e in out if not (tpl.unsafe[e] or tpl.co_live[e])]
-    safe = [e for e in out if not tpl.unsafe[e]]
-    back = [e for e in out if t.cooperative[t.target[e]]]
-    return [allowed, safe, back, out]
+    return list(_tiers(t, tpl, v))
 
 
 def first_tier(t: Templates, tpl: PlayerTemplate, v: int) -> tuple[int, list[int]]:
     """The first non-empty tier of candidate edges at ``v`` and its number (1: template-allowed)."""
-    for tier, edges in enumerate(candidate_tiers(t, tpl, v), start=1):
+    for tier, edges in enumerate(_tiers(t, tpl, v), start=1):
         if edges:
             return tier, edges
     raise AssertionError("a validated game is total")  # load_templates rejects dead ends
@@ -120,7 +127,7 @@ class Robot:
 
     def allowed_edges(self, v: int) -> list[int]:
         """Template-allowed out-edges of ``v`` (tier 1; may be empty outside the region)."""
-        return candidate_tiers(self.t, self.tpl, v)[0]
+        return next(_tiers(self.t, self.tpl, v))
 
     def choose(self, v: int) -> Choice:
         """The robot's edge at robot vertex ``v``."""
