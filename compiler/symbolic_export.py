@@ -19,9 +19,10 @@ file").  Line 1 is a JSON object:
   conjunction is the guard (its literals first; :func:`guard_parts`),
   ``priorities`` (``[d, node]`` per priority that occurs), and per player
   ``unsafe`` and ``co_live`` (one node per move: the edge set, a BDD over
-  (state, action), given by its cofactors per action) and ``live_groups``
-  (``{"condition": node, "condition_priority": the largest priority in the
-  condition, "edges": [node per move]}``);
+  (state, action), given by its cofactors per action), ``unsafe_sources``
+  and ``co_live_sources`` (the vertices with such an edge) and
+  ``live_groups`` (``{"condition": node, "condition_priority": the largest
+  priority in the condition, "edges": [node per move], "sources": node}``);
 * ``nodes``: the number of node lines that follow.
 
 Each following line is ``id level low high`` (ids from 2; 0 is false and 1
@@ -87,10 +88,17 @@ def symbolic_document(
         for move, conj in zip(header_roots["moves"], parts, strict=True):
             move["guard_parts"] = [ref(u) for u in conj]
 
+    def sources(per_move: tuple[BDD, ...]) -> int:
+        # the vertices with an edge in the set: the runtime's filter before the per-edge walks
+        return ref(game.vertices & b.disj(e & mv.guard
+                                          for e, mv in zip(per_move, game.moves, strict=True)))
+
     def template(t: SymbolicTemplate) -> dict[str, Any]:
         return {
             "unsafe": [ref(e) for e in t.unsafe],
+            "unsafe_sources": sources(t.unsafe),
             "co_live": [ref(e) for e in t.co_live],
+            "co_live_sources": sources(t.co_live),
             "live_groups": [
                 {
                     "condition": ref(g.condition),
@@ -98,6 +106,7 @@ def symbolic_document(
                         (d for d, u in game.priority if u & g.condition != b.false), default=-1
                     ),
                     "edges": [ref(e) for e in g.edges],
+                    "sources": sources(g.edges),
                 }
                 for g in t.live_groups
             ],

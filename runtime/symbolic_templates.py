@@ -44,6 +44,11 @@ class SymbolicPlayerTemplate:
     co_live: tuple[int, ...]
     live_groups: tuple[tuple[int, tuple[int, ...]], ...]
     condition_priority: tuple[int, ...] = ()
+    # the vertices with an unsafe / a co-live edge / an edge of each group; node 1 (true)
+    # where the file does not say: a filter, so "true" only means "look at the edges"
+    unsafe_sources: int = 1
+    co_live_sources: int = 1
+    group_sources: tuple[int, ...] = ()
 
 
 class SymbolicTemplates:
@@ -109,6 +114,9 @@ class SymbolicTemplates:
             tuple(doc["co_live"]),
             tuple((g["condition"], tuple(g["edges"])) for g in doc["live_groups"]),
             tuple(int(g["condition_priority"]) for g in doc["live_groups"]),
+            int(doc.get("unsafe_sources", 1)),
+            int(doc.get("co_live_sources", 1)),
+            tuple(int(g.get("sources", 1)) for g in doc["live_groups"]),
         )
 
     # ------------------------------------------------------------ evaluation

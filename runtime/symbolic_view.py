@@ -126,6 +126,7 @@ class SymbolicView(Templates):
         self._move: list[int] = []
         self._action: list[str] = []
         self._state_part = [i for i in range(len(st.variables)) if i not in st.automaton_bits]
+        self._at_vertex: dict[tuple[int, int], bool] = {}  # (source-set node, vertex) -> holds
         set_ = object.__setattr__
         set_(self, "path", st.path)
         set_(self, "objective", st.objective)
@@ -207,8 +208,24 @@ class SymbolicView(Templates):
     def _holds_at(self, node: int) -> Callable[[int], bool]:
         return lambda v: self._st.holds(node, self._vertices[v])
 
-    def _edge_holds(self, nodes: tuple[int, ...], e: int) -> bool:
-        return self._st.holds(nodes[self._move[e]], self._vertices[self._source[e]])
+    def _edge_holds(self, nodes: tuple[int, ...], e: int, sources: int = 1) -> bool:
+        """Whether edge ``e`` is in the set given by ``nodes`` (one BDD per move).
+
+        ``sources`` is the BDD of the set's source vertices: one walk per vertex decides it
+        (cached), and where it is false no edge there needs its own walk.
+        """
+        v = self._source[e]
+        if sources != 1 and not self._vertex_in(sources, v):
+            return False
+        return self._st.holds(nodes[self._move[e]], self._vertices[v])
+
+    def _vertex_in(self, node: int, v: int) -> bool:
+        """Whether vertex ``v`` is in the BDD ``node`` (cached per node and vertex)."""
+        key = (node, v)
+        here = self._at_vertex.get(key)
+        if here is None:
+            here = self._at_vertex[key] = self._st.holds(node, self._vertices[v])
+        return here
 
     def _player_template(self, player: str) -> PlayerTemplate:
         t = self._st.template(player)
@@ -216,11 +233,16 @@ class SymbolicView(Templates):
         offset = 0 if player == "robot" else len(self._st.robot.live_groups)
         local: list[_Group] = []
         for j, (_, per_move) in enumerate(t.live_groups):
-            def at(v: int, per_move: tuple[int, ...] = per_move) -> tuple[int, ...]:
+            src = t.group_sources[j] if t.group_sources else 1
+
+            def at(v: int, per_move: tuple[int, ...] = per_move,
+                   src: int = src) -> tuple[int, ...]:
+                if src != 1 and not self._vertex_in(src, v):
+                    return ()
                 return tuple(e for e in self._expand(v) if self._edge_holds(per_move, e))
 
-            def member(e: int, per_move: tuple[int, ...] = per_move) -> bool:
-                return self._edge_holds(per_move, e)
+            def member(e: int, per_move: tuple[int, ...] = per_move, src: int = src) -> bool:
+                return self._edge_holds(per_move, e, src)
 
             local.append(_Group(j, offset + j, _LazyMap(at), _EdgeSet(member)))
 
@@ -232,8 +254,10 @@ class SymbolicView(Templates):
 
         tpl = object.__new__(PlayerTemplate)
         object.__setattr__(tpl, "player", player)
-        object.__setattr__(tpl, "unsafe", _Lazy(lambda e: self._edge_holds(t.unsafe, e)))
-        object.__setattr__(tpl, "co_live", _Lazy(lambda e: self._edge_holds(t.co_live, e)))
+        object.__setattr__(tpl, "unsafe", _Lazy(
+            lambda e: self._edge_holds(t.unsafe, e, t.unsafe_sources)))
+        object.__setattr__(tpl, "co_live", _Lazy(
+            lambda e: self._edge_holds(t.co_live, e, t.co_live_sources)))
         object.__setattr__(tpl, "live_groups", tuple(local))
         object.__setattr__(tpl, "groups_at", _LazyMap(groups_at))
         object.__setattr__(tpl, "groups_of_edge", _LazyMap(groups_of_edge))

@@ -512,6 +512,14 @@ class _Refinement:
         return None
 
 
+def _get(doc: dict[str, Any], key: str) -> Any:
+    """``doc[key]`` for a key such as ``live_groups[2].sources``; ``None`` where absent."""
+    if key.startswith("live_groups["):
+        index, rest = key[len("live_groups["):].split("].", 1)
+        return doc["live_groups"][int(index)].get(rest)
+    return doc.get(key)
+
+
 def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> list[SymbolicCheck]:
     """The checks of Prop. 2 on a symbolic file, by symbolic fixpoints of its own (no solver
     code).  ``stats`` receives counts of the work done.
@@ -529,6 +537,15 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     co_live = {p: g.edge_set(tpl[p]["co_live"]) for p in tpl}
     groups = {p: [(f.root(grp["condition"]), g.edge_set(grp["edges"]))
                   for grp in tpl[p]["live_groups"]] for p in tpl}
+    # the runtime's filters must be exactly the sources of their sets
+    for p in tpl:
+        named = [("unsafe_sources", unsafe[p]), ("co_live_sources", co_live[p])]
+        named += [(f"live_groups[{i}].sources", h) for i, (_, h) in enumerate(groups[p])]
+        for key, edges in named:
+            node = _get(tpl[p], key)
+            if node is not None and f.root(node) & g.vertices != g.sources(edges):
+                raise TemplateFileError(f"{f.path}:1: roots.{p}.{key}: not the sources of "
+                                        "the edge set it stands for")
     checks = []
 
     def check(name: str, bad: int, message: str) -> None:

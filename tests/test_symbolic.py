@@ -512,6 +512,25 @@ def test_verify_symbolic_rejects_guard_parts_that_differ(tmp_path: Path) -> None
         verify_symbolic(str(path))
 
 
+def test_verify_symbolic_rejects_wrong_source_filters(tmp_path: Path) -> None:
+    """The runtime skips the per-edge walks where a set's sources are false: the verifier
+    checks that each such filter is exactly the sources of its set."""
+    import json
+
+    from hrli.errors import TemplateFileError
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    path = _symbolic_file(tmp_path, "G F (adj & major)")
+    head, rest = path.read_text().split("\n", 1)
+    header = json.loads(head)
+    group = header["roots"]["robot"]["live_groups"][0]
+    assert group["sources"] not in (0, 1)
+    group["sources"] = 0  # "no sources": the runtime would never offer the group's edges
+    path.write_text(json.dumps(header, separators=(",", ":")) + "\n" + rest)
+    with pytest.raises(TemplateFileError, match=r"robot\.live_groups\[0\]\.sources: not the"):
+        verify_symbolic(str(path))
+
+
 def test_count_is_exact_with_many_bdd_variables() -> None:
     """Regression: BuDDy's satcountset overflowed (inf) once a process had more
     than about a thousand BDD variables, as after many compilations."""
