@@ -29,10 +29,32 @@ from typing import Any
 BDD = Any  # a ``spot.buddy.bdd``; the binding has no type stubs
 
 
+#: BuDDy's node table grows by at most this many nodes at a time (BuDDy's own
+#: limit, as Spot leaves it, is 524,288) ...
+NODE_TABLE_STEP = 8_000_000
+#: ... whenever fewer than this percentage of its nodes are free after a
+#: garbage collection (BuDDy's default is 20).
+MIN_FREE_NODES = 50
+
+
 def _buddy() -> Any:
     from spot import buddy
 
     return buddy
+
+
+def _tune(buddy: Any) -> None:
+    """Let BuDDy's node table grow in large steps.
+
+    Every garbage collection empties BuDDy's operation caches, and the
+    symbolic solver's sets have 10⁵–10⁶ nodes: with BuDDy's defaults the
+    table grows in small steps, collecting (and losing the caches) often.
+    Measured on the 7×7 gridworld's solve: 20–25 % fewer CPU seconds, for a
+    peak of 253 MB instead of 165 MB.  The settings are BuDDy's, one per
+    process, so they apply to Spot's BDDs too (which are small).
+    """
+    buddy.bdd_setmaxincrease(NODE_TABLE_STEP)
+    buddy.bdd_setminfreenodes(MIN_FREE_NODES)
 
 
 class BddManager:
@@ -44,6 +66,7 @@ class BddManager:
 
     def __init__(self, names: Sequence[str]) -> None:
         self.b = _buddy()
+        _tune(self.b)
         self.true: BDD = self.b.bddtrue
         self.false: BDD = self.b.bddfalse
         self.names: tuple[str, ...] = ()
