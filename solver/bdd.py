@@ -164,6 +164,10 @@ class BddManager:
             return u
         return self.b.bdd_appex(u, literals, self.b.bddop_and, variables)
 
+    def intersects(self, u: BDD, v: BDD) -> bool:
+        """Whether ``u ∧ v`` is satisfiable, without building ``u ∧ v``."""
+        return bool(self.b.bdd_have_common_assignment(u, v))
+
     def iff(self, u: BDD, v: BDD) -> BDD:
         """``u ↔ v``."""
         return self.b.bdd_biimp(u, v)
