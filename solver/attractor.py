@@ -12,13 +12,19 @@ are needed by the solvers (McNaughton 1993; Zielonka 1998, Sect. 2):
   path reaches ``T`` (CoSMo's ``solve_reachability_game(T, {})``, the
   "forced reach" of the template construction).
 
-All three are one worklist algorithm with an out-degree counter per vertex
-(the number of successors inside ``M`` not yet in the set).  The worklist is
-processed a whole frontier at a time with numpy: the predecessors of the
-frontier are gathered from a reverse CSR built once per game (:class:`Arena`),
-so every in-edge is looked at once per closure.  This is the same counter
-scheme as oink's ``Solver::attractor`` but vectorised per breadth-first
-layer: numpy does the per-edge work, Python only loops over the layers.
+All three are one worklist algorithm with a counter per vertex: the number of
+successors that must still join before the vertex does (1 for a vertex of the
+attracting player, its number of successors inside ``M`` for the other one,
+and a value no decrement can bring to 0 for a vertex outside ``M`` or already
+in the set, so that one array says everything and nothing else is looked up
+per edge).  The worklist is processed a whole frontier at a time with numpy:
+the predecessors of the frontier are gathered from the reverse CSR built once
+per game (:class:`Arena`), each of them loses one from its counter, and those
+that reach 0 form the next frontier, so every in-edge is looked at once per
+closure.  This is the counter scheme of oink's ``Solver::attractor``,
+vectorised per breadth-first layer: numpy (and, on large games, SciPy's
+compiled row gather) does the per-edge work, Python only loops over layers.
+Frontiers are kept sorted, so that the gathers walk the arrays in order.
 
 Dead ends inside ``M`` (no successor in ``M``) never join a universal vertex's
 closure: "all successors in the set" is not taken to hold vacuously.  The
@@ -38,29 +44,40 @@ from hrli.solver.game import HUMAN, ROBOT, BoolArray, IntArray, ParityGame
 #: SCCs): importing SciPy costs 0.2-1 s, more than solving such a game.
 SMALL_EDGES = 1 << 20
 
+#: Frontiers of at least this many vertices are gathered by SciPy's row
+#: indexing on large games (below, numpy's fixed cost per call is smaller).
+_ROW_GATHER_MIN = 256
+
 
 class Arena:
     """The game graph with forward and reverse CSR arrays, built once.
 
     ``in_offsets``/``in_sources`` list, for each vertex ``v``, the sources of
-    the edges entering ``v`` (in edge-id order).  Vertex and edge indices are
-    32-bit when the game is below 2³¹ vertices and edges (4 bytes per edge per
-    array instead of 8; numpy indexes with either).
+    the edges entering ``v`` (in edge-id order, so ascending: a parallel edge
+    shows as two equal neighbours).  Vertex and edge indices are 32-bit when
+    the game is below 2³¹ vertices and edges (4 bytes per edge per array
+    instead of 8; numpy indexes with either); the per-vertex counters of the
+    closures are 32-bit below 2³⁰ edges.
     """
 
     __slots__ = (
         "game",
         "n",
         "m",
+        "index",
+        "counter",
         "owner",
         "offsets",
         "targets",
-        "source",
+        "out_degree",
         "in_offsets",
         "in_sources",
         "is_robot",
         "is_human",
-        "_stamp",
+        "_source",
+        "_rows",
+        "_flag",
+        "_simple",
     )
 
     def __init__(self, game: ParityGame) -> None:
@@ -68,55 +85,110 @@ class Arena:
         self.n = game.n
         self.m = game.m
         index: Any = np.int32 if max(self.n, self.m) < 2**31 - 1 else np.int64
+        self.index = index
+        self.counter: Any = np.int32 if self.m < 2**30 else np.int64
         self.owner = np.asarray(game.owner, dtype=np.int8)
         self.offsets = np.asarray(game.offsets, dtype=np.int64)
         self.targets = np.asarray(game.targets, dtype=index)
-        self.source = np.repeat(np.arange(self.n, dtype=index), np.diff(self.offsets))
-        self.in_offsets, self.in_sources = _reverse(self, index)
+        self.out_degree = np.diff(self.offsets).astype(self.counter)
+        self._source: IntArray | None = None
+        self._rows: Any = None
+        self._flag: BoolArray | None = None
+        self._simple: bool | None = None
+        self.in_offsets, self.in_sources, data = _reverse(self, index)
         self.is_robot = self.owner == ROBOT
         self.is_human = self.owner == HUMAN
-        self._stamp = np.zeros(self.n, dtype=np.int64)
+        if data is not None:
+            from scipy.sparse import csr_matrix
+
+            # The reverse graph as a matrix, for SciPy's row gather (its data
+            # array is never read, but row indexing copies it: one byte).
+            self._rows = csr_matrix(
+                (data, self.in_sources, self.in_offsets), shape=(self.n, self.n), copy=False
+            )
+
+    @property
+    def source(self) -> IntArray:
+        """``source[e]``: the vertex edge ``e`` leaves (computed on first use)."""
+        if self._source is None:
+            self._source = np.repeat(np.arange(self.n, dtype=self.index), self.out_degree)
+        return self._source
+
+    def blocked(self) -> int:
+        """The counter value of a vertex that cannot join (no decrement brings it to 0)."""
+        return int(np.iinfo(self.counter).max)
 
     def distinct(self, vertices: IntArray) -> IntArray:
-        """The distinct vertices of ``vertices``, one occurrence each, in input order.
+        """The distinct vertices of ``vertices``, sorted ascending.
 
-        O(k) with a scratch array instead of an O(k log k) sort: write each
-        position into ``stamp[v]``; exactly one position per vertex reads its
-        own index back, whichever write numpy let win.
+        A large batch is marked in a scratch array of flags and read back in
+        order (O(n), sequential); a small one is sorted (O(k log k)).
         """
         k = vertices.size
         if k <= 1:
             return vertices.copy()
-        positions = np.arange(k, dtype=np.int64)
-        self._stamp[vertices] = positions
-        return vertices[self._stamp[vertices] == positions]
+        if k * 16 < self.n:
+            ordered = np.sort(vertices)
+            keep = np.empty(k, dtype=bool)
+            keep[0] = True
+            np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
+            return ordered[keep]
+        if self._flag is None:
+            self._flag = np.zeros(self.n, dtype=bool)
+        flag = self._flag
+        flag[vertices] = True
+        out = np.flatnonzero(flag).astype(self.index, copy=False)
+        flag[out] = False
+        return out
+
+    def parallel_free(self) -> bool:
+        """Whether no two edges have the same source and target (one pass, then cached)."""
+        if self._simple is None:
+            self._simple = ascending_rows(self.in_offsets, self.in_sources)
+        return self._simple
 
     def player_mask(self, player: int) -> BoolArray:
         """The vertices owned by ``player``."""
         return self.is_robot if player == ROBOT else self.is_human
 
     def out_degree_in(self, mask: BoolArray) -> IntArray:
-        """For each vertex, the number of its out-edges whose target is in ``mask``."""
-        inside = mask[self.targets]
-        return np.bincount(self.source[inside], minlength=self.n).astype(np.int64)
+        """For each vertex, the number of its out-edges whose target is in ``mask``.
+
+        The cheaper of two ways: subtract the in-edges of the vertices outside
+        ``mask`` from the out-degrees (when few edges enter them), or count
+        the edges into ``mask`` row by row.
+        """
+        outside = np.flatnonzero(~mask)
+        if outside.size == 0:
+            return self.out_degree.copy()
+        entering = int((self.in_offsets[outside + 1] - self.in_offsets[outside]).sum())
+        if entering * 3 < self.m:
+            degree = self.out_degree.copy()
+            np.add.at(degree, self.predecessors(outside), self.counter(-1))
+            return degree
+        return row_sums(self.offsets, mask[self.targets], self.counter)
 
     def predecessors(self, frontier: IntArray) -> IntArray:
         """Sources of all in-edges of ``frontier`` (with multiplicity)."""
+        if self._rows is not None and frontier.size >= _ROW_GATHER_MIN:
+            rows: IntArray = self._rows[frontier].indices
+            return rows
         return gather(self.in_offsets, self.in_sources, frontier)
 
     def out_edge_ids(self, vertices: IntArray) -> IntArray:
-        """Ids of all out-edges of ``vertices``, grouped by vertex, ascending."""
+        """Ids of all out-edges of ``vertices``, grouped by vertex (ascending for sorted input)."""
         return ranges(self.offsets, vertices)
 
 
-def _reverse(arena: Arena, index: Any) -> tuple[IntArray, IntArray]:
-    """The reverse CSR ``(in_offsets, in_sources)``: sources ascending within each target."""
+def _reverse(arena: Arena, index: Any) -> tuple[IntArray, IntArray, Any]:
+    """The reverse CSR ``(in_offsets, in_sources)``: sources ascending within each
+    target; third, on large games, the int8 data array of SciPy's transpose."""
     if arena.m < SMALL_EDGES:
         # Small games: a stable argsort, without importing SciPy (whose
         # import alone costs more than solving a game this size).
-        in_offsets = np.zeros(arena.n + 1, dtype=np.int64)
+        in_offsets = np.zeros(arena.n + 1, dtype=index)
         np.cumsum(np.bincount(arena.targets, minlength=arena.n), out=in_offsets[1:])
-        return in_offsets, arena.source[np.argsort(arena.targets, kind="stable")]
+        return in_offsets, arena.source[np.argsort(arena.targets, kind="stable")], None
     # The transpose: SciPy's compressed-column conversion is a counting sort
     # in C, O(n + m) and stable, where an argsort is O(m log m).
     from scipy.sparse import csr_matrix
@@ -127,23 +199,55 @@ def _reverse(arena: Arena, index: Any) -> tuple[IntArray, IntArray]:
     )
     reverse = forward.tocsc()
     del forward
-    return reverse.indptr.astype(np.int64), reverse.indices.astype(index, copy=False)
+    return (
+        reverse.indptr.astype(index, copy=False),
+        reverse.indices.astype(index, copy=False),
+        reverse.data,
+    )
 
 
 def ranges(offsets: IntArray, vertices: IntArray) -> IntArray:
     """Concatenate ``arange(offsets[v], offsets[v+1])`` for ``v`` in ``vertices``."""
     if vertices.size == 0:
-        return np.zeros(0, dtype=np.int64)
+        return np.zeros(0, dtype=offsets.dtype)
     starts = offsets[vertices]
     lengths = offsets[vertices + 1] - starts
-    total = int(lengths.sum())
+    block_end = np.cumsum(lengths)
+    total = int(block_end[-1])
     if total == 0:
-        return np.zeros(0, dtype=np.int64)
+        return np.zeros(0, dtype=offsets.dtype)
     # Position i of the output belongs to block b(i); its value is
     # starts[b] + (i - first_position_of_block_b).
-    block_end = np.cumsum(lengths)
-    shift = np.repeat(starts - (block_end - lengths), lengths)
-    return shift + np.arange(total, dtype=np.int64)
+    out = np.repeat(starts - (block_end - lengths), lengths)
+    out += np.arange(total, dtype=out.dtype)
+    return out
+
+
+def row_sums(offsets: IntArray, flags: BoolArray, dtype: Any) -> IntArray:
+    """For each row of the CSR ``offsets``, the number of its entries set in ``flags``."""
+    n = len(offsets) - 1
+    out = np.zeros(n, dtype=dtype)
+    rows = np.flatnonzero(offsets[1:] > offsets[:-1])
+    if rows.size:
+        # Over the non-empty rows only, each segment of reduceat is one row
+        # (the empty rows between two of them add nothing to it).
+        out[rows] = np.add.reduceat(flags, offsets[rows], dtype=dtype)
+    return out
+
+
+def ascending_rows(indptr: IntArray, indices: IntArray, strict: bool = True) -> bool:
+    """Whether every row of the CSR is ascending (strictly: no value twice in a row)."""
+    m = len(indices)
+    if m < 2:
+        return True
+    # ``row_start[i]``: position i begins a row, so (i-1, i) lie in two rows.
+    row_start = np.zeros(m, dtype=bool)
+    starts = indptr[1:-1]
+    row_start[starts[starts < m]] = True
+    compare = np.less_equal if strict else np.less
+    wrong = compare(indices[1:], indices[:-1])
+    wrong &= ~row_start[1:]
+    return not bool(wrong.any())
 
 
 def unique(values: IntArray) -> IntArray:
@@ -163,6 +267,16 @@ def gather(offsets: IntArray, values: IntArray, vertices: IntArray) -> IntArray:
     return values[ranges(offsets, vertices)]
 
 
+def _counters(arena: Arena, mask: BoolArray, existential: BoolArray | None) -> IntArray:
+    """The closure's counters: 1 for an existential vertex of ``mask``, its number
+    of successors in ``mask`` for a universal one, blocked outside ``mask``."""
+    degree = arena.out_degree_in(mask)
+    if existential is not None:
+        degree[existential] = 1
+    degree[~mask] = arena.blocked()
+    return degree
+
+
 def _closure(
     arena: Arena,
     target: BoolArray,
@@ -176,34 +290,38 @@ def _closure(
     if mask is None:
         mask = np.ones(arena.n, dtype=bool)
     attr = target & mask
-    frontier = np.flatnonzero(attr)
-    count: IntArray | None = None
-    if not all_existential:
-        count = arena.out_degree_in(mask)
+    frontier = np.flatnonzero(attr).astype(arena.index, copy=False)
+    if frontier.size == 0 or not (mask > attr).any():
+        # Nothing to start from, or nothing left that could join.
+        return attr
+    if all_existential:
+        # Everybody joins on one successor: plain backward reachability,
+        # with a flag per vertex instead of a counter.
+        free = mask & ~attr
+        while frontier.size:
+            preds = arena.predecessors(frontier)
+            preds = preds[free[preds]]
+            if preds.size == 0:
+                break
+            frontier = arena.distinct(preds)
+            free[frontier] = False
+        attr = mask & ~free
+        return attr
+    need = _counters(arena, mask, existential)
+    blocked = need.dtype.type(arena.blocked())
+    minus_one = need.dtype.type(-1)
+    need[frontier] = blocked
     while frontier.size:
         preds = arena.predecessors(frontier)
+        # One decrement per edge into the frontier (numpy's unbuffered
+        # ``add.at`` with the counter's own dtype: its fast path).
+        np.add.at(need, preds, minus_one)
+        preds = preds[need[preds] <= 0]
         if preds.size == 0:
             break
-        preds = preds[mask[preds] & ~attr[preds]]
-        if preds.size == 0:
-            break
-        if all_existential:
-            new = arena.distinct(preds)
-        else:
-            assert count is not None
-            if existential is not None:
-                ex = existential[preds]
-                joined_ex = preds[ex]
-                universal = preds[~ex]
-            else:
-                joined_ex = np.zeros(0, dtype=np.int64)
-                universal = preds
-            # Universal vertices lose one pending successor per in-edge seen.
-            np.subtract.at(count, universal, 1)
-            joined_univ = universal[count[universal] == 0]
-            new = arena.distinct(np.concatenate((joined_ex, joined_univ)))
-        attr[new] = True
-        frontier = new
+        frontier = arena.distinct(preds)
+        need[frontier] = blocked
+        attr[frontier] = True
     return attr
 
 
@@ -250,45 +368,65 @@ class ForceLayers:
 
     ``pending(player)`` returns the vertices outside ``R`` (of ``player``, or
     of both players for ``None``) that have at least one edge into ``R``.
+    Each such vertex is recorded once, when its counter first drops without
+    reaching 0 (a flag says it is recorded); the ones ``pending`` hands out
+    lose their flag, so that, if the caller does not add them, a later layer
+    records them again.
     """
 
     def __init__(self, arena: Arena, mask: BoolArray, seed: BoolArray) -> None:
         self.arena = arena
         self.mask = mask
         self.region = np.zeros(arena.n, dtype=bool)
-        self.count = arena.out_degree_in(mask)
-        self._touched: list[IntArray] = []
-        self.add(np.flatnonzero(seed & mask))
+        self.need = _counters(arena, mask, None)
+        self._recorded = np.zeros(arena.n, dtype=bool)
+        self._candidates: list[IntArray] = []
+        self.add(np.flatnonzero(seed & mask).astype(arena.index, copy=False))
 
     def add(self, vertices: IntArray) -> None:
         """Add ``vertices`` to ``R`` and close ``R`` again."""
-        arena, mask, region, count = self.arena, self.mask, self.region, self.count
+        arena, region, need, recorded = self.arena, self.region, self.need, self._recorded
+        blocked = need.dtype.type(arena.blocked())
+        # Any value above every in-degree and below every blocked counter.
+        half = blocked // 2
+        minus_one = need.dtype.type(-1)
         frontier = vertices[~region[vertices]]
         region[frontier] = True
+        need[frontier] = blocked
         while frontier.size:
             preds = arena.predecessors(frontier)
-            preds = preds[mask[preds] & ~region[preds]]
+            np.add.at(need, preds, minus_one)
+            left = need[preds]
+            # In the subgame, outside R, still short of successors in R.
+            waiting = preds[(left > 0) & (left < half)]
+            waiting = waiting[~recorded[waiting]]
+            if waiting.size:
+                waiting = arena.distinct(waiting)
+                recorded[waiting] = True
+                self._candidates.append(waiting)
+            preds = preds[left <= 0]
             if preds.size == 0:
                 break
-            self._touched.append(preds)
-            np.subtract.at(count, preds, 1)
-            new = arena.distinct(preds[count[preds] == 0])
-            region[new] = True
-            frontier = new
+            frontier = arena.distinct(preds)
+            need[frontier] = blocked
+            region[frontier] = True
 
     def pending(self, player: int | None) -> IntArray:
         """Sorted vertices outside ``R`` with an edge into ``R``, owned by ``player``."""
-        if not self._touched:
-            return np.zeros(0, dtype=np.int64)
-        touched = unique(np.concatenate(self._touched))
+        if not self._candidates:
+            return np.zeros(0, dtype=self.arena.index)
+        touched = np.sort(np.concatenate(self._candidates))
         touched = touched[~self.region[touched]]
         if player is None:
-            self._touched = []
+            self._candidates = []
+            self._recorded[touched] = False
             return touched
         mine = self.arena.player_mask(player)[touched]
         # Keep the other player's candidates for a later layer.
-        self._touched = [touched[~mine]]
-        return touched[mine]
+        self._candidates = [touched[~mine]]
+        out = touched[mine]
+        self._recorded[out] = False
+        return out
 
     def edges_into_region(self, vertices: IntArray) -> IntArray:
         """Out-edges of ``vertices`` that end in ``R`` (and in the subgame)."""

@@ -18,16 +18,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from hrli.solver.attractor import Arena, cooperative_attractor
+from hrli.solver.attractor import SMALL_EDGES, Arena, cooperative_attractor
 from hrli.solver.game import BoolArray, IntArray, ParityGame
 from hrli.solver.scc import nontrivial, strongly_connected_components
 
 
+def components(arena: Arena, mask: BoolArray) -> tuple[IntArray, int]:
+    """The SCCs of the subgraph induced by ``mask`` (see :func:`strongly_connected_components`)."""
+    return strongly_connected_components(
+        arena.offsets, arena.targets, mask, arena.in_offsets, arena.in_sources,
+        simple=arena.m >= SMALL_EDGES and arena.parallel_free(),
+    )
+
+
 def on_cycle(arena: Arena, mask: BoolArray) -> BoolArray:
     """Vertices of ``mask`` that lie on a cycle of the subgraph induced by ``mask``."""
-    comp, ncomp = strongly_connected_components(
-        arena.offsets, arena.targets, mask, arena.in_offsets, arena.in_sources
-    )
+    comp, ncomp = components(arena, mask)
     return nontrivial(arena.offsets, arena.targets, comp, ncomp)
 
 
@@ -42,8 +48,15 @@ def cooperative_buchi(arena: Arena, mask: BoolArray, target: BoolArray) -> BoolA
     good = target & mask
     if not good.any():
         return np.zeros(arena.n, dtype=bool)
-    good &= on_cycle(arena, mask)
-    return cooperative_attractor(arena, good, mask)
+    comp, ncomp = components(arena, mask)
+    good &= nontrivial(arena.offsets, arena.targets, comp, ncomp)
+    # Every vertex of an SCC that holds a good vertex reaches it: the whole
+    # SCC seeds the attractor (often it is all of ``mask``, and then no
+    # edge is looked at again).
+    has_good = np.zeros(ncomp + 1, dtype=bool)
+    has_good[comp[good]] = True
+    del good
+    return cooperative_attractor(arena, has_good[comp], mask)
 
 
 def cooperative_region(
@@ -57,9 +70,7 @@ def cooperative_region(
         return good
     for d in sorted({int(p) for p in np.unique(pr) if p % 2 == 0}):
         below = pr <= d
-        comp, ncomp = strongly_connected_components(
-            arena.offsets, arena.targets, below, arena.in_offsets, arena.in_sources
-        )
+        comp, ncomp = components(arena, below)
         cyclic = nontrivial(arena.offsets, arena.targets, comp, ncomp)
         top = below & (pr == d) & cyclic
         if not top.any():

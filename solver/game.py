@@ -141,7 +141,15 @@ def priority_ranks(priority: npt.ArrayLike) -> IntArray:
     pri = np.asarray(priority, dtype=np.int64)
     if pri.size == 0:
         return pri.copy()
-    values, inverse = np.unique(pri, return_inverse=True)
+    low, high = int(pri.min()), int(pri.max())
+    table: IntArray | None = None
+    if low >= 0 and high < max(4 * pri.size, 1 << 16):
+        # Small values (every compiled game, most files): the distinct
+        # values by counting, O(n + max), where np.unique sorts.
+        values = np.flatnonzero(np.bincount(pri, minlength=high + 1))
+        table = np.zeros(high + 1, dtype=np.int64)
+    else:
+        values, inverse = np.unique(pri, return_inverse=True)
     parity = values % 2
     first = int(values[0]) if values[0] < 2 else 2 + int(parity[0])
     # The next rank is the next integer of the right parity: +1 on a parity
@@ -151,6 +159,9 @@ def priority_ranks(priority: npt.ArrayLike) -> IntArray:
     ranks[0] = first
     np.cumsum(steps, out=ranks[1:])
     ranks[1:] += first
+    if table is not None:
+        table[values] = ranks
+        return table[pri]
     return ranks[inverse.reshape(-1)]
 
 

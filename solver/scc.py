@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from hrli.solver.attractor import SMALL_EDGES, gather, unique
+from hrli.solver.attractor import SMALL_EDGES, ascending_rows, gather, ranges, row_sums, unique
 from hrli.solver.game import BoolArray, IntArray
 
 # Below this many vertices the plain Tarjan loop is used directly.
@@ -74,11 +74,13 @@ def strongly_connected_components(
     mask: BoolArray | None = None,
     in_offsets: IntArray | None = None,
     in_sources: IntArray | None = None,
+    simple: bool = False,
 ) -> tuple[IntArray, int]:
     """Label the SCCs of the subgraph induced by ``mask``.
 
     Returns ``(component, count)``: ``component[v]`` is the SCC number of
-    ``v`` (``0 … count-1``) or ``-1`` outside the mask.
+    ``v`` (``0 … count-1``) or ``-1`` outside the mask.  ``simple`` says the
+    caller knows there are no parallel edges (:meth:`Arena.parallel_free`).
 
     The subgraph (edges with both ends in the mask) is handed to SciPy's
     compiled SCC routine (``scipy.sparse.csgraph.connected_components`` with
@@ -86,9 +88,12 @@ def strongly_connected_components(
     algorithm, D. J. Pearce, *A space-efficient algorithm for finding
     strongly connected components*, IPL 116(1), 2016), O(n + m) in C; the
     pure-Python :func:`_tarjan` below is kept as the reference the tests
-    compare it with.  Below ``SMALL_EDGES`` edges, where importing SciPy would
-    cost more than the whole computation, :func:`_hybrid` runs instead, with
-    ``in_offsets``/``in_sources`` if given.
+    compare it with.  Given the reverse CSR ``in_offsets``/``in_sources``
+    (sources ascending within each row, as :class:`~hrli.solver.attractor.Arena`
+    builds it), the routine runs on the reverse graph, which has the same
+    SCCs and whose parallel edges are neighbours.  Below ``SMALL_EDGES``
+    edges, where importing SciPy would cost more than the whole computation,
+    :func:`_hybrid` runs instead.
     """
     n = len(offsets) - 1
     if n == 0:
@@ -100,36 +105,80 @@ def strongly_connected_components(
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    inside = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     index: Any = np.int32 if n < 2**31 - 1 and len(targets) < 2**31 - 1 else np.int64
-    if mask is None:
-        # Copies: making the matrix canonical below rewrites them in place.
-        indptr = np.array(offsets, dtype=index)
-        indices = np.array(targets, dtype=index)
+    if in_offsets is not None and in_sources is not None:
+        indptr, indices = _subgraph(in_offsets, in_sources, mask, index)
     else:
-        degree: Any = np.diff(np.asarray(offsets, dtype=np.int64))
-        source = np.repeat(np.arange(n, dtype=index), degree)
-        keep = inside[source] & inside[targets]
-        indices = np.asarray(targets[keep], dtype=index)
-        indptr = np.zeros(n + 1, dtype=index)
-        np.cumsum(np.bincount(source[keep], minlength=n), out=indptr[1:])
-        del source, keep
-    data = np.ones(len(indices), dtype=np.float64)
-    graph = csr_matrix((data, indices, indptr), shape=(n, n))
-    # SciPy's SCC routine mislabels graphs with parallel edges (measured with
-    # SciPy 1.17: labels beyond the component count, or no termination), so
-    # the matrix is made canonical first: sorted, duplicate-free rows.
-    graph.sum_duplicates()
+        indptr, indices = _subgraph(offsets, targets, mask, index)
+    if not simple:
+        indptr, indices = _simple(indptr, indices, index)
+    # The routine reads the structure only; a broadcast 1.0 stands for the
+    # weights, so no array of 8 bytes per edge is allocated.
+    weights = np.broadcast_to(np.float64(1.0), indices.shape)
+    graph = csr_matrix((weights, indices, indptr), shape=(n, n), copy=False)
     count, labels = connected_components(graph, directed=True, connection="strong")
-    del graph, data
+    del graph, indices, indptr
+    if mask is None:
+        return labels, int(count)
     # Renumber densely over the vertices inside the mask only.
-    labels = labels.astype(np.int64)
-    labels[~inside] = -1
-    used = np.zeros(count + 1, dtype=bool)
+    inside = np.asarray(mask, dtype=bool)
+    used = np.zeros(count, dtype=bool)
     used[labels[inside]] = True
-    renumber = np.cumsum(used) - 1
-    component = np.where(inside, renumber[np.maximum(labels, 0)], -1)
-    return component.astype(np.int64), int(used.sum())
+    renumber = (np.cumsum(used) - 1).astype(labels.dtype, copy=False)
+    component = renumber[labels]
+    component[~inside] = -1
+    return component, int(used.sum())
+
+
+def _subgraph(
+    indptr: IntArray, indices: IntArray, mask: BoolArray | None, index: Any
+) -> tuple[IntArray, IntArray]:
+    """A CSR with the SCCs of the subgraph induced by ``mask``, on ``index`` ints.
+
+    Only the rows of the vertices outside ``mask`` are emptied: such a
+    vertex is then a sink, on no cycle, so the edges into it join no two
+    SCCs and need not be looked at.
+    """
+    if mask is None or bool(mask.all()):
+        return np.asarray(indptr, dtype=index), np.asarray(indices, dtype=index)
+    inside = np.asarray(mask, dtype=bool)
+    degree = np.diff(indptr)
+    kept = np.asarray(indices[np.repeat(inside, degree)], dtype=index)
+    out = np.zeros(len(indptr), dtype=index)
+    np.cumsum(np.where(inside, degree, 0), out=out[1:])
+    return out, kept
+
+
+def _simple(indptr: IntArray, indices: IntArray, index: Any) -> tuple[IntArray, IntArray]:
+    """The same graph without parallel edges.
+
+    SciPy's SCC routine mislabels graphs with parallel edges (measured with
+    SciPy 1.17: labels beyond the component count, or no termination; its
+    stack is a linked list, and pushing the vertex already at its head makes
+    the list a cycle).  Rows sorted ascending (the reverse CSR's) show a
+    parallel edge as two equal neighbours: one vectorised pass finds them.
+    Unsorted rows are sorted first (SciPy's ``sort_indices``, in C).
+    """
+    if ascending_rows(indptr, indices):
+        return indptr, indices
+    m = len(indices)
+    if not ascending_rows(indptr, indices, strict=False):
+        from scipy.sparse import csr_matrix
+
+        rows = csr_matrix(
+            (np.zeros(m, dtype=np.int8), indices.copy(), indptr.copy()), shape=(len(indptr) - 1,) * 2
+        )
+        rows.sort_indices()
+        indptr, indices = rows.indptr.astype(index, copy=False), rows.indices
+        del rows
+    # Keep the first of each run of equal neighbours within a row.
+    keep = np.ones(m, dtype=bool)
+    np.not_equal(indices[1:], indices[:-1], out=keep[1:])
+    starts = indptr[:-1]
+    keep[starts[starts < m]] = True
+    out = np.zeros(len(indptr), dtype=index)
+    np.cumsum(row_sums(indptr, keep, index), out=out[1:])
+    return out, np.asarray(indices[keep], dtype=index)
 
 
 def _hybrid(
@@ -263,12 +312,17 @@ def nontrivial(
     offsets: IntArray, targets: IntArray, component: IntArray, ncomp: int
 ) -> BoolArray:
     """Vertices whose SCC contains a cycle (two or more vertices, or a self-loop)."""
-    n = len(offsets) - 1
     inside = component >= 0
-    sizes = np.bincount(component[inside], minlength=ncomp)
-    big = np.zeros(n, dtype=bool)
-    big[inside] = sizes[component[inside]] > 1
-    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(offsets))
-    loops = (src == targets) & inside[src]
-    big[src[loops]] = True
+    labels = component[inside]
+    sizes = np.bincount(labels, minlength=ncomp)
+    big = np.zeros(len(component), dtype=bool)
+    big[inside] = sizes[labels] > 1
+    del labels
+    # A vertex alone in its SCC is on a cycle iff it has a self-loop: only
+    # the out-edges of those vertices are looked at.
+    alone = np.flatnonzero(inside & ~big)
+    if alone.size:
+        edges = ranges(offsets, alone)
+        owner = np.repeat(alone, offsets[alone + 1] - offsets[alone])
+        big[owner[targets[edges] == owner]] = True
     return big

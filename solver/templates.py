@@ -138,7 +138,7 @@ def template_constraints(
     """Run the construction; returns the cooperative region and the raw constraints."""
     arena = arena or Arena(game)
     n = arena.n
-    pr = np.array(game.priority, dtype=np.int64)
+    pr = _small_copy(game.priority)
     out = _Collected(np.zeros(arena.m, dtype=bool), [])
     mask = np.ones(n, dtype=bool)
     # The recursion is a chain; an odd level needs its sub-result, an even
@@ -170,16 +170,31 @@ def template_constraints(
     return region, out
 
 
+def _small_copy(priority: IntArray) -> IntArray:
+    """A writable copy of the priorities, on 32-bit ints when they fit (ranks do)."""
+    pr = np.asarray(priority)
+    if pr.size and int(pr.min()) >= -(2**31) and int(pr.max()) < 2**31:
+        return np.array(pr, dtype=np.int32)
+    return np.array(pr, dtype=np.int64)
+
+
 def _sorted_edges(edges: IntArray) -> tuple[int, ...]:
-    return tuple(unique(edges).tolist())
+    if edges.size > 1 and not bool(np.all(edges[1:] > edges[:-1])):
+        edges = unique(edges)
+    return tuple(edges.tolist())
 
 
 def build_templates(
     game: ParityGame, arena: Arena, cooperative: BoolArray, found: _Collected
 ) -> tuple[Template, Template, tuple[tuple[int, ...], ...]]:
     """Split the constraints by owner, add the unsafe edges, sort everything."""
-    src_owner = arena.owner[arena.source]
-    unsafe = cooperative[arena.source] & ~cooperative[arena.targets]
+    # Per-edge flags by repeating per-vertex ones along the rows (sequential)
+    # rather than gathering through an array of sources.
+    robot_edge = np.repeat(arena.is_robot, arena.out_degree)
+    unsafe = np.zeros(arena.m, dtype=bool)
+    if not cooperative.all():
+        unsafe = np.repeat(cooperative, arena.out_degree)
+        unsafe &= ~cooperative[arena.targets]
     # Distinct condition sets, each converted once (conditions are large;
     # hashing them once per live group would dominate).
     by_array: dict[int, tuple[int, ...]] = {}
@@ -195,10 +210,11 @@ def build_templates(
             groups[owner].add((cond_index[id(condition)], _sorted_edges(edges)))
 
     def template(owner: int) -> Template:
-        mine = src_owner == owner
+        mine = robot_edge if owner == ROBOT else ~robot_edge
+        # flatnonzero is sorted and distinct already.
         return Template(
-            unsafe=_sorted_edges(np.flatnonzero(unsafe & mine)),
-            co_live=_sorted_edges(np.flatnonzero(found.co_live & mine)),
+            unsafe=tuple(np.flatnonzero(unsafe & mine).tolist()),
+            co_live=tuple(np.flatnonzero(found.co_live & mine).tolist()),
             live_groups=tuple(
                 LiveGroup(ci, edges) for ci, edges in sorted(groups[owner])
             ),
