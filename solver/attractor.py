@@ -133,9 +133,7 @@ class Arena:
             keep[0] = True
             np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
             return ordered[keep]
-        if self._flag is None:
-            self._flag = np.zeros(self.n, dtype=bool)
-        flag = self._flag
+        flag = self._scratch()
         flag[vertices] = True
         out = np.flatnonzero(flag).astype(self.index, copy=False)
         flag[out] = False
@@ -177,7 +175,22 @@ class Arena:
 
     def out_edge_ids(self, vertices: IntArray) -> IntArray:
         """Ids of all out-edges of ``vertices``, grouped by vertex (ascending for sorted input)."""
+        k = vertices.size
+        if k * 8 > self.n and bool(np.all(vertices[1:] > vertices[:-1])):
+            # Many, sorted and distinct: flag them and scan the rows in order
+            # (sequential passes over bytes instead of a few 8-byte ones per edge).
+            flag = self._scratch()
+            flag[vertices] = True
+            edges = np.flatnonzero(np.repeat(flag, self.out_degree))
+            flag[vertices] = False
+            return edges
         return ranges(self.offsets, vertices)
+
+    def _scratch(self) -> BoolArray:
+        """A per-vertex flag array, all False between uses."""
+        if self._flag is None:
+            self._flag = np.zeros(self.n, dtype=bool)
+        return self._flag
 
 
 def _reverse(arena: Arena, index: Any) -> tuple[IntArray, IntArray, Any]:
@@ -240,13 +253,12 @@ def ascending_rows(indptr: IntArray, indices: IntArray, strict: bool = True) -> 
     m = len(indices)
     if m < 2:
         return True
-    # ``row_start[i]``: position i begins a row, so (i-1, i) lie in two rows.
-    row_start = np.zeros(m, dtype=bool)
-    starts = indptr[1:-1]
-    row_start[starts[starts < m]] = True
     compare = np.less_equal if strict else np.less
+    # wrong[i]: entries i and i+1 are out of order, which is allowed only
+    # when i+1 begins a row.
     wrong = compare(indices[1:], indices[:-1])
-    wrong &= ~row_start[1:]
+    starts = np.asarray(indptr[1:-1])
+    wrong[starts[(starts > 0) & (starts < m)] - 1] = False
     return not bool(wrong.any())
 
 

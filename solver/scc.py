@@ -165,8 +165,9 @@ def _simple(indptr: IntArray, indices: IntArray, index: Any) -> tuple[IntArray, 
     if not ascending_rows(indptr, indices, strict=False):
         from scipy.sparse import csr_matrix
 
+        size = len(indptr) - 1
         rows = csr_matrix(
-            (np.zeros(m, dtype=np.int8), indices.copy(), indptr.copy()), shape=(len(indptr) - 1,) * 2
+            (np.zeros(m, dtype=np.int8), indices.copy(), indptr.copy()), shape=(size, size)
         )
         rows.sort_indices()
         indptr, indices = rows.indptr.astype(index, copy=False), rows.indices

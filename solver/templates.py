@@ -246,8 +246,11 @@ def synthesize(game: ParityGame) -> TemplatePair:
     )
     arena = Arena(ranked)
     cooperative, found = template_constraints(ranked, arena)
-    robot, human, conditions = build_templates(ranked, arena, cooperative, found)
+    # Zielonka first: its arrays are gone before the templates become
+    # Python tuples (the largest objects of the stage).
     robot_wins, _ = zielonka(ranked, arena)
+    robot, human, conditions = build_templates(ranked, arena, cooperative, found)
+    del arena, found
     return TemplatePair(
         cooperative=cooperative,
         robot_wins=robot_wins,
