@@ -28,7 +28,9 @@ own, like oink, and knows nothing of PDDL, LTL or Spot.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Any, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -165,12 +167,108 @@ def priority_ranks(priority: npt.ArrayLike) -> IntArray:
     return ranks[inverse.reshape(-1)]
 
 
+class Ids(Sequence[int]):
+    """A sorted run of vertex or edge ids, held as one read-only numpy array.
+
+    It reads as the tuple of its ids (``len``, indexing, slicing, iteration
+    and ``list()`` give Python ints; ``==`` and ``<`` compare as tuples do,
+    with ``Ids`` and with tuples; the hash is the tuple's), but costs 4 or 8
+    bytes per id instead of a Python int each, and ``np.asarray(ids)`` is the
+    array itself.  A template of a large game has millions of ids.
+    """
+
+    __slots__ = ("_array", "_hash")
+
+    def __init__(self, values: npt.ArrayLike = ()) -> None:
+        array = np.asarray(values)
+        if array.dtype.kind not in "iu":
+            array = array.astype(np.int64)
+        array = array.reshape(-1).view()
+        array.flags.writeable = False
+        self._array = array
+        self._hash: int | None = None
+
+    def __len__(self) -> int:
+        return int(self._array.size)
+
+    @overload
+    def __getitem__(self, index: int) -> int: ...
+    @overload
+    def __getitem__(self, index: slice) -> Ids: ...
+    def __getitem__(self, index: int | slice) -> int | Ids:
+        if isinstance(index, slice):
+            return Ids(self._array[index])
+        return int(self._array[index])
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._array.tolist())
+
+    def __contains__(self, value: object) -> bool:
+        return isinstance(value, (int, np.integer)) and bool((self._array == value).any())
+
+    def __array__(
+        self, dtype: npt.DTypeLike | None = None, copy: bool | None = None
+    ) -> npt.NDArray[Any]:
+        if dtype is None or np.dtype(dtype) == self._array.dtype:
+            return self._array.copy() if copy else self._array
+        return self._array.astype(dtype)
+
+    def _order(self, other: object) -> int | None:
+        """-1, 0 or 1 as the tuples compare; None if ``other`` is not a run of ids."""
+        if isinstance(other, Ids):
+            b = other._array
+        elif isinstance(other, tuple) and all(isinstance(x, (int, np.integer)) for x in other):
+            b = np.asarray(other, dtype=np.int64)
+        else:
+            return None
+        a = self._array
+        k = min(a.size, b.size)
+        differ = np.flatnonzero(a[:k] != b[:k])
+        if differ.size:
+            i = int(differ[0])
+            return -1 if a[i] < b[i] else 1
+        return (a.size > b.size) - (a.size < b.size)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Ids) and other._array.size != self._array.size:
+            return False
+        order = self._order(other)
+        return NotImplemented if order is None else order == 0
+
+    def __lt__(self, other: object) -> bool:
+        order = self._order(other)
+        return NotImplemented if order is None else order < 0
+
+    def __le__(self, other: object) -> bool:
+        order = self._order(other)
+        return NotImplemented if order is None else order <= 0
+
+    def __gt__(self, other: object) -> bool:
+        order = self._order(other)
+        return NotImplemented if order is None else order > 0
+
+    def __ge__(self, other: object) -> bool:
+        order = self._order(other)
+        return NotImplemented if order is None else order >= 0
+
+    def __hash__(self) -> int:
+        if self._hash is None:
+            self._hash = hash(tuple(self._array.tolist()))
+        return self._hash
+
+    def __reduce__(self) -> tuple[type[Ids], tuple[npt.NDArray[Any]]]:
+        return (Ids, (np.array(self._array),))
+
+    def __repr__(self) -> str:
+        return f"Ids({self._array.tolist()!r})"
+
+
 @dataclass(frozen=True)
 class LiveGroup:
     """A conditional live group: ``condition`` indexes the shared condition sets."""
 
     condition: int
-    edges: tuple[int, ...]
+    edges: Ids
 
 
 @dataclass(frozen=True)
@@ -181,8 +279,8 @@ class Template:
     templates with the same content compare equal and serialise identically.
     """
 
-    unsafe: tuple[int, ...] = ()
-    co_live: tuple[int, ...] = ()
+    unsafe: Ids = Ids()
+    co_live: Ids = Ids()
     live_groups: tuple[LiveGroup, ...] = ()
 
 
@@ -193,12 +291,12 @@ class TemplatePair:
     ``cooperative`` is the cooperative winning region (both players working
     for the robot's objective), ``robot_wins`` the zero-sum winning region of
     the robot, ``conditions`` the condition vertex sets the live groups of
-    both templates refer to (each a sorted tuple of vertices; the unconditional
-    case is the set of all vertices).
+    both templates refer to (each sorted :class:`Ids` of vertices; the
+    unconditional case is the set of all vertices).
     """
 
     cooperative: BoolArray
     robot_wins: BoolArray
     robot: Template
     human: Template
-    conditions: tuple[tuple[int, ...], ...] = ()
+    conditions: tuple[Ids, ...] = ()

@@ -61,6 +61,7 @@ from hrli.solver.game import (
     HUMAN,
     ROBOT,
     BoolArray,
+    Ids,
     IntArray,
     LiveGroup,
     ParityGame,
@@ -178,15 +179,24 @@ def _small_copy(priority: IntArray) -> IntArray:
     return np.array(pr, dtype=np.int64)
 
 
-def _sorted_edges(edges: IntArray) -> tuple[int, ...]:
-    if edges.size > 1 and not bool(np.all(edges[1:] > edges[:-1])):
-        edges = unique(edges)
-    return tuple(edges.tolist())
+def _sorted_ids(values: IntArray) -> Ids:
+    """Sorted distinct ids on the narrowest of int32/int64 (sorted input is kept as it is)."""
+    if values.size > 1 and not bool(np.all(values[1:] > values[:-1])):
+        values = unique(values)
+    if values.size and values.dtype != np.int32 and int(values[-1]) < 2**31:
+        values = values.astype(np.int32)
+    return Ids(values)
+
+
+def _distinct_sorted(items: list[tuple[int, Ids]]) -> list[tuple[int, Ids]]:
+    """``sorted(set(items))`` without hashing (an id run's hash makes Python ints)."""
+    items = sorted(items)
+    return [x for i, x in enumerate(items) if i == 0 or x != items[i - 1]]
 
 
 def build_templates(
     game: ParityGame, arena: Arena, cooperative: BoolArray, found: _Collected
-) -> tuple[Template, Template, tuple[tuple[int, ...], ...]]:
+) -> tuple[Template, Template, tuple[Ids, ...]]:
     """Split the constraints by owner, add the unsafe edges, sort everything."""
     # Per-edge flags by repeating per-vertex ones along the rows (sequential)
     # rather than gathering through an array of sources.
@@ -195,28 +205,30 @@ def build_templates(
     if not cooperative.all():
         unsafe = np.repeat(cooperative, arena.out_degree)
         unsafe &= ~cooperative[arena.targets]
-    # Distinct condition sets, each converted once (conditions are large;
-    # hashing them once per live group would dominate).
-    by_array: dict[int, tuple[int, ...]] = {}
+    # Distinct condition sets, each converted once; equal sets (from
+    # different levels) share one index.
+    by_array: dict[int, Ids] = {}
     for condition, _, _ in found.live_groups:
         if id(condition) not in by_array:
-            by_array[id(condition)] = tuple(condition.tolist())
-    conditions = tuple(sorted(set(by_array.values())))
-    index = {c: i for i, c in enumerate(conditions)}
-    cond_index = {key: index[c] for key, c in by_array.items()}
-    groups: dict[int, set[tuple[int, tuple[int, ...]]]] = {ROBOT: set(), HUMAN: set()}
+            by_array[id(condition)] = _sorted_ids(condition)
+    conditions = tuple(ids for _, ids in _distinct_sorted([(0, c) for c in by_array.values()]))
+    cond_index = {
+        key: next(i for i, c in enumerate(conditions) if c == ids)
+        for key, ids in by_array.items()
+    }
+    groups: dict[int, list[tuple[int, Ids]]] = {ROBOT: [], HUMAN: []}
     for condition, edges, owner in found.live_groups:
         if edges.size:
-            groups[owner].add((cond_index[id(condition)], _sorted_edges(edges)))
+            groups[owner].append((cond_index[id(condition)], _sorted_ids(edges)))
 
     def template(owner: int) -> Template:
         mine = robot_edge if owner == ROBOT else ~robot_edge
         # flatnonzero is sorted and distinct already.
         return Template(
-            unsafe=tuple(np.flatnonzero(unsafe & mine).tolist()),
-            co_live=tuple(np.flatnonzero(found.co_live & mine).tolist()),
+            unsafe=_sorted_ids(np.flatnonzero(unsafe & mine)),
+            co_live=_sorted_ids(np.flatnonzero(found.co_live & mine)),
             live_groups=tuple(
-                LiveGroup(ci, edges) for ci, edges in sorted(groups[owner])
+                LiveGroup(ci, edges) for ci, edges in _distinct_sorted(groups[owner])
             ),
         )
 

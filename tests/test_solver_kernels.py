@@ -141,7 +141,7 @@ def test_sccs_with_parallel_edges_equal_tarjan(seed: int, large_paths: bool) -> 
             assert count == plain_count
             assert np.array_equal(comp >= 0, plain >= 0)
             # The same partition: component numbers map one to one.
-            pairs = {(int(a), int(b)) for a, b in zip(comp, plain) if a >= 0}
+            pairs = {(int(a), int(b)) for a, b in zip(comp, plain, strict=True) if a >= 0}
             assert len(pairs) == count == len({a for a, _ in pairs}) == len({b for _, b in pairs})
             assert np.array_equal(nontrivial(arena.offsets, arena.targets, comp, count),
                                   nontrivial(arena.offsets, arena.targets, plain, plain_count))
@@ -184,3 +184,26 @@ def test_distinct_and_out_edge_ids_on_both_branches() -> None:
     # Unsorted input keeps the order of the vertices given.
     assert arena.out_edge_ids(np.array([5, 2])).tolist() == [
         *range(game.offsets[5], game.offsets[6]), *range(game.offsets[2], game.offsets[3])]
+
+
+def test_ids_read_as_the_tuple_of_their_ids() -> None:
+    from hrli.solver.game import Ids
+
+    values = (3, 7, 8, 20)
+    ids = Ids(np.array(values, dtype=np.int32))
+    assert len(ids) == 4 and list(ids) == [3, 7, 8, 20] and ids[1] == 7 and ids[-1] == 20
+    assert all(type(x) is int for x in ids) and type(ids[0]) is int
+    assert ids[1:3] == (7, 8) and isinstance(ids[1:3], Ids)
+    assert ids == values and ids == Ids(np.array(values, dtype=np.int64))
+    assert hash(ids) == hash(values)
+    assert ids != (3, 7, 8) and ids != Ids([3, 7, 8]) and ids != "3 7 8 20"
+    assert 8 in ids and 9 not in ids
+    # Tuple order: the first difference decides, else the shorter is smaller.
+    assert Ids([3, 7]) < ids < Ids([3, 9]) and Ids([3, 7, 8, 20, 1]) > ids >= values
+    assert sorted([Ids([2, 5]), Ids([2]), Ids([1, 9])]) == [(1, 9), (2,), (2, 5)]
+    assert np.asarray(ids) is np.asarray(ids) and np.asarray(ids, dtype=np.int64).tolist() == [
+        3, 7, 8, 20]
+    assert Ids() == () and len(Ids()) == 0
+    import pickle
+
+    assert pickle.loads(pickle.dumps(ids)) == ids
