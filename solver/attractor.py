@@ -78,6 +78,7 @@ class Arena:
         "_rows",
         "_flag",
         "_simple",
+        "_known",
     )
 
     def __init__(self, game: ParityGame) -> None:
@@ -95,6 +96,7 @@ class Arena:
         self._rows: Any = None
         self._flag: BoolArray | None = None
         self._simple: bool | None = None
+        self._known: list[tuple[int, BoolArray, BoolArray, BoolArray]] = []
         self.in_offsets, self.in_sources, data = _reverse(self, index)
         self.is_robot = self.owner == ROBOT
         self.is_human = self.owner == HUMAN
@@ -144,6 +146,18 @@ class Arena:
         if self._simple is None:
             self._simple = ascending_rows(self.in_offsets, self.in_sources)
         return self._simple
+
+    def remember(self, player: int, target: BoolArray, mask: BoolArray, result: BoolArray) -> None:
+        """Keep ``Attr_player(target)`` in ``mask``, found by other means, for :func:`attractor`."""
+        self._known = [*self._known[-3:], (player, target & mask, mask.copy(), result.copy())]
+
+    def recall(self, player: int, target: BoolArray, mask: BoolArray) -> BoolArray | None:
+        """A remembered ``Attr_player(target)`` in ``mask``, or None (O(n) per entry)."""
+        for who, known_target, known_mask, result in self._known:
+            if (who == player and np.array_equal(known_mask, mask)
+                    and np.array_equal(known_target, target & mask)):
+                return result.copy()
+        return None
 
     def player_mask(self, player: int) -> BoolArray:
         """The vertices owned by ``player``."""
@@ -341,6 +355,11 @@ def attractor(
     arena: Arena, target: BoolArray, player: int, mask: BoolArray | None = None
 ) -> BoolArray:
     """``Attr_player(target)`` inside the subgame ``mask`` (Zielonka 1998, Def. 2.2)."""
+    if mask is None:
+        mask = np.ones(arena.n, dtype=bool)
+    known = arena.recall(player, target, mask)
+    if known is not None:
+        return known
     return _closure(arena, target, mask, arena.player_mask(player))
 
 
@@ -389,11 +408,28 @@ class ForceLayers:
     def __init__(self, arena: Arena, mask: BoolArray, seed: BoolArray) -> None:
         self.arena = arena
         self.mask = mask
+        self.seed = seed & mask
         self.region = np.zeros(arena.n, dtype=bool)
         self.need = _counters(arena, mask, None)
         self._recorded = np.zeros(arena.n, dtype=bool)
         self._candidates: list[IntArray] = []
-        self.add(np.flatnonzero(seed & mask).astype(arena.index, copy=False))
+        # The players whose layers were handed out, and whether the last
+        # ``pending`` came back empty (see ``note_attractor``).
+        self._layers_of: set[int | None] = set()
+        self._last_empty: list[int | None] = []
+        self.add(np.flatnonzero(self.seed).astype(arena.index, copy=False))
+
+    def note_attractor(self, player: int) -> None:
+        """Tell the arena ``R = Attr_player(seed)`` in the subgame, if that holds now.
+
+        It holds when every layer handed out so far was ``player``'s and the
+        last ``pending(player)`` found none: alternately force-closing and
+        adding every vertex of ``player`` with an edge into ``R`` is the
+        attractor's own fixpoint, layer by layer.  A later :func:`attractor`
+        call for the same sets then costs O(n) instead of O(n + m).
+        """
+        if self._layers_of <= {player} and self._last_empty == [player]:
+            self.arena.remember(player, self.seed, self.mask, self.region)
 
     def add(self, vertices: IntArray) -> None:
         """Add ``vertices`` to ``R`` and close ``R`` again."""
@@ -425,6 +461,14 @@ class ForceLayers:
 
     def pending(self, player: int | None) -> IntArray:
         """Sorted vertices outside ``R`` with an edge into ``R``, owned by ``player``."""
+        out = self._pending(player)
+        # A list, not a value: ROBOT is 0, which would equal False.
+        self._last_empty = [] if out.size else [player]
+        if out.size:
+            self._layers_of.add(player)
+        return out
+
+    def _pending(self, player: int | None) -> IntArray:
         if not self._candidates:
             return np.zeros(0, dtype=self.arena.index)
         touched = np.sort(np.concatenate(self._candidates))

@@ -97,6 +97,9 @@ def _live_groups_reach(
                 break
             out.live_groups.append((condition, layers.edges_into_region(robot_layer), ROBOT))
             layers.add(robot_layer)
+        # Before the first human layer, R is the robot's attractor of the
+        # seed, which Zielonka's algorithm may ask for again.
+        layers.note_attractor(ROBOT)
         human_layer = layers.pending(HUMAN)
         if human_layer.size == 0:
             return

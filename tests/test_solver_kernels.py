@@ -207,3 +207,36 @@ def test_ids_read_as_the_tuple_of_their_ids() -> None:
     import pickle
 
     assert pickle.loads(pickle.dumps(ids)) == ids
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_force_layers_note_the_attractor_only_when_it_is_one(seed: int,
+                                                            large_paths: bool) -> None:
+    game = random_game(seed, 300)
+    rng = np.random.default_rng(400 + seed)
+    mask = rng.random(game.n) < 0.9
+    target = rng.random(game.n) < 0.05
+    for player in (ROBOT, HUMAN):
+        arena = Arena(game)
+        layers = ForceLayers(arena, mask, target)
+        while (layer := layers.pending(player)).size:
+            layers.note_attractor(player)  # not exhausted yet: ignored
+            assert arena.recall(player, target, mask) is None
+            layers.add(layer)
+        layers.note_attractor(1 - player)  # not the other player's attractor
+        assert arena.recall(1 - player, target, mask) is None
+        layers.note_attractor(player)
+        expected = naive_closure(game, target, mask, arena.player_mask(player))
+        known = arena.recall(player, target, mask)
+        assert known is not None and np.array_equal(known, expected)
+        assert np.array_equal(attractor(arena, target, player, mask), expected)
+        # After a layer of the other player, R is no attractor any more.
+        other = layers.pending(1 - player)
+        fresh = Arena(game)
+        again = ForceLayers(fresh, mask, target)
+        while (layer := again.pending(player)).size:
+            again.add(layer)
+        if other.size:
+            again.add(again.pending(1 - player))
+            again.note_attractor(player)
+            assert fresh.recall(player, target, mask) is None
