@@ -303,8 +303,11 @@ def enumerate_game(f: SymbolicFile) -> Any:
     conditions: list[np.ndarray] = []
 
     def spec(t: dict[str, Any]) -> TemplateSpec:
-        def edge_ids(nodes: list[int]) -> tuple[int, ...]:
-            return tuple(e for e in range(len(src)) if f.holds(nodes[mv[e]], order[src[e]]))
+        def edge_ids(nodes: list[int]) -> np.ndarray:
+            return np.array(
+                [e for e in range(len(src)) if f.holds(nodes[mv[e]], order[src[e]])],
+                dtype=np.int64,
+            )
 
         groups = []
         for grp in t["live_groups"]:

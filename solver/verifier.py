@@ -32,15 +32,26 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
 from hrli.errors import HrliError, InternalError, LimitExceeded
 from hrli.solver.game import HUMAN, ROBOT
-from hrli.solver.verify_graph import Graph, ParityNode, Pred, parity_tree
+from hrli.solver.verify_graph import (
+    Bools,
+    Graph,
+    Ints,
+    ParityTree,
+    count_pairs,
+    distinct,
+    first_occurrences,
+    parity_tree,
+    scc_labels,
+    spans,
+)
 from hrli.solver.verify_load import VerifierInput, load_templates
 
 __all__ = [
@@ -52,6 +63,7 @@ __all__ = [
     "evaluate_lasso",
     "load_templates",
     "main_verify",
+    "run_checks",
     "verify",
 ]
 
@@ -213,39 +225,59 @@ class LassoFacts:
         return not (self.unsafe[who] or self.co_live[who] or self.violated_groups[who])
 
 
+def _positions_of(data: VerifierInput, vids: Sequence[int]) -> list[int]:
+    """Positions of vertex ids (the ids are distinct; often they are the positions)."""
+    ids = np.asarray(data.ids)
+    want = np.asarray(vids, dtype=np.int64)
+    order = np.argsort(ids, kind="stable")
+    at = np.searchsorted(ids[order], want)
+    at = np.minimum(at, max(len(ids) - 1, 0))
+    if len(want) and (len(ids) == 0 or bool(np.any(ids[order[at]] != want))):
+        raise InternalError("a lasso names a vertex id that is not in the file")
+    return [int(x) for x in order[at]]
+
+
 def evaluate_lasso(data: VerifierInput, lasso: Lasso) -> LassoFacts:
     """Evaluate a lasso directly against the definitions of ``docs/format.md``.
 
-    This is deliberately naive (sets over the lasso, no graph algorithm), so
-    it can confirm every counterexample the search produces.  Raises
-    :class:`InternalError` if the lasso is not a path of the game.
+    This is deliberately naive (set operations over the lasso's own vertices
+    and edges, no graph algorithm), so it can confirm every counterexample the
+    search produces.  Raises :class:`InternalError` if the lasso is not a path
+    of the game.
     """
-    pos = {int(v): i for i, v in enumerate(data.ids.tolist())}
-    src, tgt = data.source.tolist(), data.target.tolist()
     verts = list(lasso.prefix) + list(lasso.cycle)
     edges = list(lasso.prefix_edges) + list(lasso.cycle_edges)
     if not lasso.cycle or len(lasso.cycle) != len(lasso.cycle_edges):
         raise InternalError("lasso with an empty or ill-formed cycle")
     if len(lasso.prefix) != len(lasso.prefix_edges):
         raise InternalError("lasso with an ill-formed prefix")
+    pos = dict(zip(verts, _positions_of(data, verts), strict=True))
+    src, tgt = data.source, data.target
     nxt = verts[1:] + [lasso.cycle[0]]
     for v, e, w in zip(verts, edges, nxt, strict=True):
-        if src[e] != pos[v] or tgt[e] != pos[w]:
+        if not 0 <= e < data.m or int(src[e]) != pos[v] or int(tgt[e]) != pos[w]:
             raise InternalError(f"lasso edge {e} does not go from vertex {v} to vertex {w}")
-    inf_v = {pos[v] for v in lasso.cycle}
-    inf_e = set(lasso.cycle_edges)
-    every_e = set(edges)
-    prio = data.priority.tolist()
-    top = max(prio[v] for v in inf_v)
+    inf_v = np.array(sorted({pos[v] for v in lasso.cycle}), dtype=np.int64)
+    inf_e = np.array(sorted(set(lasso.cycle_edges)), dtype=np.int64)
+    every_e = np.array(sorted(set(edges)), dtype=np.int64)
+    top = int(np.asarray(data.priority)[inf_v].max())
     unsafe, co_live, groups = {}, {}, {}
+
+    def common(a: Any, b: Any) -> tuple[int, ...]:
+        return tuple(int(x) for x in np.intersect1d(distinct(a), distinct(b), assume_unique=True))
+
     for who, t in (("robot", data.robot), ("human", data.human)):
-        unsafe[who] = tuple(sorted(every_e.intersection(t.unsafe)))
-        co_live[who] = tuple(sorted(inf_e.intersection(t.co_live)))
+        unsafe[who] = common(every_e, t.unsafe)
+        co_live[who] = common(inf_e, t.co_live)
         bad = []
         for j, grp in enumerate(t.live_groups):
-            cond = set(data.conditions[grp.condition].tolist())
-            sources = {src[e] for e in grp.edges}
-            if inf_v & cond and inf_v & sources and not inf_e.intersection(grp.edges):
+            cond = data.conditions[grp.condition]
+            sources = np.asarray(src)[grp.edges]
+            if (
+                np.isin(inf_v, cond).any()
+                and np.isin(inf_v, sources).any()
+                and not np.isin(inf_e, grp.edges).any()
+            ):
                 bad.append(j)
         groups[who] = tuple(bad)
     return LassoFacts(top, top % 2 == 0, unsafe, co_live, groups)
@@ -254,45 +286,52 @@ def evaluate_lasso(data: VerifierInput, lasso: Lasso) -> LassoFacts:
 # -- the checks ------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Group:
     who: str
     index: int
     cond: int
-    edges: tuple[int, ...]
-    sources: tuple[int, ...]
+    edges: Ints
+    sources: Ints
 
     def label(self) -> str:
         return f"live group {self.index} of the {self.who} template (condition set {self.cond})"
 
 
-def _mask(m: int, items: Iterable[int]) -> bytearray:
-    out = bytearray(m)
-    for e in items:
-        out[e] = 1
+def _mask(size: int, items: Any) -> Bools:
+    out = np.zeros(size, dtype=bool)
+    out[np.asarray(items, dtype=np.int64)] = True
     return out
 
 
+class _Problems:
+    """A count of problems and the first few messages (a file may have millions)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.shown: list[str] = []
+
+    def add(self, items: Any, text: Callable[[int], str]) -> None:
+        items = np.asarray(items).reshape(-1)
+        self.count += len(items)
+        room = _MAX_LISTED - len(self.shown)
+        self.shown.extend(text(int(x)) for x in items[: max(room, 0)])
+
+
 class _Verifier:
-    """State shared by the checks: the graph, W, the template masks and trees."""
+    """State shared by the checks: the graph as arrays, W, the template masks and trees."""
 
     def __init__(self, data: VerifierInput) -> None:
         self.d = data
         n, m = data.n, data.m
         self.n, self.m = n, m
-        self.src: list[int] = data.source.tolist()
-        self.tgt: list[int] = data.target.tolist()
-        self.prio: list[int] = data.priority.tolist()
-        self.owner: list[int] = data.owner.tolist()
-        self.ids: list[int] = data.ids.tolist()
-        self.g = Graph(n, self.src, self.tgt, self.prio)
-        self.in_w = _mask(n, data.cooperative.tolist())
-        self.w: list[int] = data.cooperative.tolist()
-        in_w_arr = np.zeros(n, dtype=bool)
-        in_w_arr[data.cooperative] = True
-        self.edge_w = bytearray(
-            (in_w_arr[data.source] & in_w_arr[data.target]).astype(np.uint8).tobytes()
-        )
+        self.g = Graph(n, data.source, data.target, data.priority)
+        self.src, self.tgt, self.prio = self.g.src, self.g.tgt, self.g.prio
+        self.owner = np.asarray(data.owner, dtype=np.int8)
+        self.ids = np.asarray(data.ids, dtype=np.int64)
+        self.w = np.asarray(data.cooperative, dtype=np.int64)
+        self.in_w = _mask(n, self.w)
+        self.edge_w = self.in_w[self.src] & self.in_w[self.tgt]
         self.unsafe = {"robot": _mask(m, data.robot.unsafe), "human": _mask(m, data.human.unsafe)}
         self.co_live = {
             "robot": _mask(m, data.robot.co_live),
@@ -301,33 +340,31 @@ class _Verifier:
         self.groups: list[_Group] = []
         for who, t in (("robot", data.robot), ("human", data.human)):
             for j, grp in enumerate(t.live_groups):
-                sources = tuple(sorted({self.src[e] for e in grp.edges}))
-                self.groups.append(_Group(who, j, grp.condition, grp.edges, sources))
-        self.conditions: list[list[int]] = [c.tolist() for c in data.conditions]
-        self._cond_sets: dict[int, set[int]] = {}
+                edges = np.asarray(grp.edges, dtype=np.int64)
+                sources = distinct(self.src[edges]).astype(np.int64)
+                self.groups.append(_Group(who, j, grp.condition, edges, sources))
+        self.conditions: list[Ints] = [np.asarray(c, dtype=np.int64) for c in data.conditions]
         self.stats: dict[str, float] = {}
-        self.full_tree: list[ParityNode] | None = None
+        self.full_tree: ParityTree | None = None
         self.region_ok = False
-        self.scratch = bytearray(n)
         self.max_steps = DEFAULT_MAX_STEPS
         # Roles (Prop. 2): the objective's owner holds the strategy template,
         # the other player ("env") the assumption template.
         self.sys = data.objective
         self.env = "human" if self.sys == "robot" else "robot"
         self.sys_player = ROBOT if self.sys == "robot" else HUMAN
+        self.everything = np.ones(n, dtype=bool)
+        self.every_edge = np.ones(m, dtype=bool)
 
-    def cond_set(self, k: int) -> set[int]:
-        s = self._cond_sets.get(k)
-        if s is None:
-            s = self._cond_sets[k] = set(self.conditions[k])
-        return s
+    def vmask(self, items: Any) -> Bools:
+        return _mask(self.n, items)
 
     # -- helpers for counterexamples ------------------------------------------------------
 
     def lasso(
         self,
-        prefix_ok: Pred,
-        prefix_inside: Pred,
+        prefix_ok: Bools,
+        prefix_inside: Bools,
         lead: Sequence[int],
         cycle: Sequence[int],
     ) -> Lasso:
@@ -335,60 +372,64 @@ class _Verifier:
         ``prefix_ok`` edges between ``prefix_inside`` vertices) to the start of
         ``lead`` (or of ``cycle``), then ``lead``, then ``cycle`` forever.  If
         the initial vertex cannot get there, the play starts at ``lead``."""
-        first = self.src[lead[0]] if lead else self.src[cycle[0]]
+        src = self.src
+        first = int(src[lead[0]]) if lead else int(src[cycle[0]])
         prefix: list[int] | None = None
         from_initial = False
         init = self.d.initial
-        if prefix_inside(init):
-            prefix = self.g.path([init], lambda v: v == first, prefix_inside, prefix_ok)
+        if prefix_inside[init]:
+            prefix = self.g.path([init], self.vmask([first]), prefix_inside, prefix_ok)
             from_initial = prefix is not None
         edges = (prefix or []) + list(lead)
         ids = self.ids
         return Lasso(
-            prefix=tuple(ids[self.src[e]] for e in edges),
-            prefix_edges=tuple(edges),
-            cycle=tuple(ids[self.src[e]] for e in cycle),
-            cycle_edges=tuple(cycle),
+            prefix=tuple(int(ids[src[e]]) for e in edges),
+            prefix_edges=tuple(int(e) for e in edges),
+            cycle=tuple(int(ids[src[e]]) for e in cycle),
+            cycle_edges=tuple(int(e) for e in cycle),
             from_initial=from_initial,
         )
 
     def closed_walk(
         self,
         x: int,
-        inside: Pred,
-        ok: Pred,
-        vertex_goals: Sequence[set[int]] = (),
-        edge_goals: Sequence[set[int]] = (),
+        inside: Bools,
+        ok: Bools,
+        vertex_goals: Sequence[Bools] = (),
+        edge_goals: Sequence[Ints] = (),
     ) -> list[int]:
         """A closed walk from ``x`` inside a strongly connected set that visits
-        a vertex of every set in ``vertex_goals`` and takes an edge of every
-        set in ``edge_goals`` (each set must meet the component)."""
+        a vertex of every set in ``vertex_goals`` (masks) and takes an edge of
+        every set in ``edge_goals`` (edge ids; each set must meet the
+        component)."""
         g, src, tgt = self.g, self.src, self.tgt
         walk: list[int] = []
-        seen_v = {x}
+        seen_v = [x]
         cur = x
         for goal in vertex_goals:
-            if seen_v & goal:
+            if goal[np.asarray(seen_v)].any():
                 continue
-            p = g.path([cur], goal.__contains__, inside, ok)
+            p = g.path([cur], goal, inside, ok)
             if p is None:
                 raise InternalError("a component does not reach one of its own vertices")
             walk += p
-            seen_v.update(tgt[e] for e in p)
-            cur = tgt[p[-1]] if p else cur
+            seen_v.extend(int(tgt[e]) for e in p)
+            cur = int(tgt[p[-1]]) if p else cur
         for goal_e in edge_goals:
-            if goal_e.intersection(walk):
+            goal_e = np.asarray(goal_e, dtype=np.int64)
+            if walk and np.isin(np.asarray(walk), goal_e).any():
                 continue
-            tails = {src[e] for e in goal_e if ok(e) and inside(src[e]) and inside(tgt[e])}
-            p = g.path([cur], tails.__contains__, inside, ok)
+            usable = goal_e[ok[goal_e] & inside[src[goal_e]] & inside[tgt[goal_e]]]
+            p = g.path([cur], self.vmask(src[usable]), inside, ok)
             if p is None:
                 raise InternalError("a component does not reach one of its own edges")
             walk += p
-            cur = tgt[p[-1]] if p else cur
-            e = min(e for e in goal_e if src[e] == cur and ok(e) and inside(tgt[e]))
+            cur = int(tgt[p[-1]]) if p else cur
+            here = goal_e[(src[goal_e] == cur) & ok[goal_e] & inside[tgt[goal_e]]]
+            e = int(here.min())
             walk.append(e)
-            cur = tgt[e]
-        back = g.path([cur], lambda v: v == x, inside, ok, nonempty=not walk)
+            cur = int(tgt[e])
+        back = g.path([cur], self.vmask([x]), inside, ok, nonempty=not walk)
         if back is None:
             raise InternalError("a component does not return to its own vertex")
         return walk + back
@@ -401,24 +442,30 @@ class _Verifier:
         that constrained human edges could not be followed by the robot, and
         the play-level checks (i)–(iii) would then not imply the strategy-level
         statement of Prop. 2."""
-        bad: list[str] = []
+        bad = _Problems()
         for who, t, player in (("robot", self.d.robot, ROBOT), ("human", self.d.human, HUMAN)):
-            lists: list[tuple[str, Sequence[int]]] = [("unsafe", t.unsafe), ("co_live", t.co_live)]
+            lists: list[tuple[str, Any]] = [("unsafe", t.unsafe), ("co_live", t.co_live)]
             lists += [(f"live_groups[{j}]", g.edges) for j, g in enumerate(t.live_groups)]
             for key, edges in lists:
-                for e in edges:
-                    if self.owner[self.src[e]] != player:
-                        bad.append(
-                            f"templates.{who}.{key}: edge {e} {self.edge_text(e)} leaves a "
-                            f"{_OWNER[self.owner[self.src[e]]]} vertex"
-                        )
-        if not bad:
+                edges = np.asarray(edges, dtype=np.int64)
+                wrong = edges[self.owner[self.src[edges]] != player]
+                where = f"templates.{who}.{key}"
+
+                def text(e: int, where: str = where) -> str:
+                    return (
+                        f"{where}: edge {e} {self.edge_text(e)} leaves a "
+                        f"{_OWNER[int(self.owner[self.src[e]])]} vertex"
+                    )
+
+                bad.add(wrong, text)
+        if not bad.count:
             return CheckResult("ownership", True)
         return CheckResult(
             "ownership",
             False,
-            f"{len(bad)} template entr{'y' if len(bad) == 1 else 'ies'} name another player's edge",
-            tuple(bad[:_MAX_LISTED]),
+            f"{bad.count} template entr{'y' if bad.count == 1 else 'ies'} name another player's "
+            "edge",
+            tuple(bad.shown),
         )
 
     # -- region ------------------------------------------------------------------------------
@@ -431,86 +478,89 @@ class _Verifier:
         only at plays inside W, which is sound once W is right: a winning play
         never leaves it (winning is prefix-independent)."""
         g = self.g
-        every = _mask(self.m, range(self.m))
-        tree = parity_tree(g, range(self.n), every)
+        tree = parity_tree(g, np.arange(self.n), None)
         self.full_tree = tree
-        good = [v for node in tree if node.top % 2 == 0 for v in node.vertices]
-        coop = g.backward_reach(good, lambda e: True)
-        missing = [v for v in range(self.n) if coop[v] and not self.in_w[v]]
-        extra = [v for v in self.w if not coop[v]]
-        self.region_ok = not missing and not extra
+        good = np.zeros(self.n, dtype=bool)
+        even = tree.top % 2 == 0
+        for verts, nodes in tree.levels:
+            good[verts[even[nodes]]] = True
+        coop = g.backward_reach(good)
+        missing = np.flatnonzero(coop & ~self.in_w)
+        extra = np.flatnonzero(self.in_w & ~coop)
+        self.region_ok = not len(missing) and not len(extra)
         if self.region_ok:
             return CheckResult("region", True)
         ids = self.ids
         details = []
         cex = None
-        if missing:
+        if len(missing):
             details.append(
                 f"{len(missing)} vertex(es) outside the region have a winning play: "
-                + _listing(ids[v] for v in missing)
+                + _listing(ids[missing])
             )
-            cex = self.winning_lasso_from(missing[0], tree, lambda v: True, lambda e: True)
-        if extra:
+            cex = self.winning_lasso_from(
+                int(missing[0]), tree, self.everything, self.every_edge
+            )
+        if len(extra):
             details.append(
                 f"{len(extra)} vertex(es) in the region have no winning play "
-                "(every cycle they reach has an odd largest priority): "
-                + _listing(ids[v] for v in extra)
+                "(every cycle they reach has an odd largest priority): " + _listing(ids[extra])
             )
         msg = "the stored cooperative region is wrong"
         if cex is not None:
             msg += f"; a winning play from vertex {ids[missing[0]]}, which is outside it:"
         return CheckResult("region", False, msg, tuple(details), counterexample=cex)
 
+    def even_tops(self, tree: ParityTree) -> Bools:
+        """The vertices of top priority of the even-topped nodes (each vertex is
+        a top vertex of at most one node: the deepest one containing it)."""
+        node = tree.deepest
+        has = node >= 0
+        if not len(tree):
+            return has
+        top = np.where(has, tree.top[np.maximum(node, 0)], -1)
+        return has & (top == self.prio) & (top % 2 == 0)
+
     def winning_lasso_from(
         self,
         v: int,
-        tree: list[ParityNode],
-        inside: Pred,
-        ok: Pred,
+        tree: ParityTree,
+        inside: Bools,
+        ok: Bools,
         lead: Sequence[int] = (),
     ) -> Lasso | None:
         """A winning lasso that starts with ``lead`` (ending at ``v``) or at ``v``:
         a shortest path to the top vertex of an even-topped node, then a
         cycle through it inside the node (largest priority = the node's top)."""
-        tops: dict[int, ParityNode] = {}
-        for node in tree:
-            if node.top % 2 == 0:
-                for x in node.vertices:
-                    if self.prio[x] == node.top:
-                        tops.setdefault(x, node)
-        p = self.g.path([v], tops.__contains__, inside, ok)
+        p = self.g.path([v], self.even_tops(tree), inside, ok)
         if p is None:
             return None
-        x = self.tgt[p[-1]] if p else v
-        members = set(tops[x].vertices)
-        cycle = self.closed_walk(x, members.__contains__, ok)
+        x = int(self.tgt[p[-1]]) if p else v
+        members = tree.members(int(tree.deepest[x]), self.n)
+        cycle = self.closed_walk(x, members, ok)
         lead_all = list(lead) + p
         ids = self.ids
-        start = self.src[lead_all[0]] if lead_all else x
+        start = int(self.src[lead_all[0]]) if lead_all else x
         return Lasso(
-            prefix=tuple(ids[self.src[e]] for e in lead_all),
-            prefix_edges=tuple(lead_all),
-            cycle=tuple(ids[self.src[e]] for e in cycle),
-            cycle_edges=tuple(cycle),
+            prefix=tuple(int(ids[self.src[e]]) for e in lead_all),
+            prefix_edges=tuple(int(e) for e in lead_all),
+            cycle=tuple(int(ids[self.src[e]]) for e in cycle),
+            cycle_edges=tuple(int(e) for e in cycle),
             from_initial=start == self.d.initial,
         )
 
-    def w_tree(self) -> list[ParityNode]:
-        """The parity tree of the game restricted to W (all edges inside W).
+    def w_tree(self) -> tuple[ParityTree, int]:
+        """The parity tree of the game restricted to W (all edges inside W), and its size.
 
         When W is the true cooperative region, every node of the whole
         graph's tree lies inside W or outside it (its vertices reach each
         other), so the restriction is read off that tree instead of being
-        recomputed."""
+        recomputed (node numbers are those of the whole tree; the order is
+        the same)."""
         if self.region_ok and self.full_tree is not None:
-            keep: dict[int, int] = {}
-            out: list[ParityNode] = []
-            for i, node in enumerate(self.full_tree):
-                if self.in_w[node.vertices[0]]:
-                    keep[i] = len(out)
-                    out.append(ParityNode(node.vertices, node.top, keep.get(node.parent, -1)))
-            return out
-        return parity_tree(self.g, self.w, self.edge_w)
+            return self.full_tree.restricted(self.in_w), self.full_tree.count_inside(self.in_w)
+        tree = parity_tree(self.g, self.w, self.edge_w)
+        return tree, len(tree)
 
     # -- closure -------------------------------------------------------------------------------
 
@@ -518,17 +568,15 @@ class _Verifier:
         """An edge from W to a vertex outside W must be unsafe in the template
         of its source's owner: outside W no play is winning, so a robot that
         may take it (Π_r) or a human allowed to take it (Π_h) breaks (ii)."""
-        bad = []
-        for e in range(self.m):
-            u = self.src[e]
-            if self.in_w[u] and not self.in_w[self.tgt[e]]:
-                who = _OWNER[self.owner[u]]
-                if not self.unsafe[who][e]:
-                    bad.append(e)
-        if not bad:
+        leaving = self.in_w[self.src] & ~self.in_w[self.tgt]
+        robot_edge = self.owner[self.src] == ROBOT
+        unsafe_own = np.where(robot_edge, self.unsafe["robot"], self.unsafe["human"])
+        bad = np.flatnonzero(leaving & ~unsafe_own)
+        if not len(bad):
             return CheckResult("closure", True)
         details = tuple(
-            f"edge {e} {self.edge_text(e)} of the {_OWNER[self.owner[self.src[e]]]} is not unsafe"
+            f"edge {e} {self.edge_text(int(e))} of the "
+            f"{_OWNER[int(self.owner[self.src[e]])]} is not unsafe"
             for e in bad[:_MAX_LISTED]
         )
         return CheckResult(
@@ -538,9 +586,8 @@ class _Verifier:
             details,
         )
 
-    def not_unsafe_fn(self) -> Pred:
-        ur, uh, ew = self.unsafe["robot"], self.unsafe["human"], self.edge_w
-        return lambda e: bool(ew[e]) and not ur[e] and not uh[e]
+    def not_unsafe(self) -> Bools:
+        return self.edge_w & ~self.unsafe["robot"] & ~self.unsafe["human"]
 
     # -- (i) ---------------------------------------------------------------------------------
 
@@ -554,133 +601,154 @@ class _Verifier:
           iff such an edge exists, since from v (in W) a winning play exists;
         * it takes a co-live human edge infinitely often — iff the edge lies
           inside an even-topped node of the parity tree of W (the node's
-          closed walk through e has an even maximum);
+          closed walk through e has an even maximum): the innermost node
+          containing both ends is found for all co-live edges at once, by
+          climbing the tree from both ends in lockstep;
         * it violates a live group (C, H): visits C and a source of H
           infinitely often but no edge of H — iff, for some even-topped node
           K with top q, the graph K minus the edges of H has a non-trivial SCC
           containing a vertex of priority q, a vertex of C and a source of H
           (all three are positive requirements, so the SCC is the best
           candidate).  Only nodes containing both a vertex of C and a source
-          of H are examined, and the SCC search starts from the sources only.
+          of H are examined; all such nodes of one depth of the tree are
+          disjoint and split by one SCC pass.
 
-        Cost: O(d·(n+m)) for the tree plus O(d·(n+m)) per human live group
-        in the worst case.
+        Cost: O(h·(n+m)) for the tree of height h plus O(h·(n+m)) per human
+        live group in the worst case.
         """
-        tree = self.w_tree()
-        self.stats["tree_w_nodes"] = len(tree)
-        problems: list[str] = []
+        tree, size = self.w_tree()
+        self.stats["tree_w_nodes"] = size
+        problems = _Problems()
         cex: Lasso | None = None
-        in_w = self.in_w.__getitem__
+        in_w = self.in_w
         ew = self.edge_w
-        w_ok = ew.__getitem__
 
         env = self.env
         assumption = self.d.human if env == "human" else self.d.robot
         # Unsafe edges of the assumption inside W.
-        for e in assumption.unsafe:
-            if ew[e]:
-                problems.append(f"unsafe {env} edge {e} {self.edge_text(e)} stays in the region")
-                if cex is None:
-                    cex = self.lasso_through_edge_then_win(e, tree)
+        unsafe = np.asarray(assumption.unsafe, dtype=np.int64)
+        unsafe = unsafe[ew[unsafe]]
+        problems.add(
+            unsafe, lambda e: f"unsafe {env} edge {e} {self.edge_text(e)} stays in the region"
+        )
+        if len(unsafe):
+            # From the edge's target, a winning lasso needs a path to an even top.
+            reach = self.g.backward_reach(self.even_tops(tree) & in_w, ew) & in_w
+            can = unsafe[reach[self.tgt[unsafe]]]
+            if len(can):
+                cex = self.lasso_through_edge_then_win(int(can[0]), tree)
 
         # Co-live edges of the assumption on a winning cycle.
-        deepest = _deepest_node(tree, self.n)
-        for e in assumption.co_live:
-            if not ew[e]:
-                continue
-            node_i = _common_even_ancestor(tree, deepest, self.src[e], self.tgt[e])
-            if node_i is None:
-                continue
-            problems.append(f"co-live {env} edge {e} {self.edge_text(e)} lies on a winning cycle")
-            if cex is None:
-                node = tree[node_i]
-                members = set(node.vertices)
-                x = min(v for v in node.vertices if self.prio[v] == node.top)
-                cycle = self.closed_walk(x, members.__contains__, w_ok, edge_goals=[{e}])
-                cex = self.lasso(w_ok, in_w, [], cycle)
+        co_live = np.asarray(assumption.co_live, dtype=np.int64)
+        co_live = co_live[ew[co_live]]
+        node = self.common_even_node(tree, self.src[co_live], self.tgt[co_live])
+        hits = np.flatnonzero(node >= 0)
+        problems.add(
+            co_live[hits],
+            lambda e: f"co-live {env} edge {e} {self.edge_text(e)} lies on a winning cycle",
+        )
+        if len(hits) and cex is None:
+            e, i = int(co_live[hits[0]]), int(node[hits[0]])
+            verts = tree.vertices(i)
+            x = int(verts[self.prio[verts] == tree.top[i]].min())
+            members = tree.members(i, self.n)
+            cycle = self.closed_walk(x, members, ew, edge_goals=[np.array([e])])
+            cex = self.lasso(ew, in_w, [], cycle)
 
         # Live groups of the assumption.
-        cond_nodes: dict[int, set[int]] = {}
+        even = tree.top % 2 == 0
+        cond_nodes: dict[int, Bools] = {}
         for grp in self.groups:
-            if grp.who != env or not grp.sources:
+            if grp.who != env or not len(grp.sources):
                 continue
             if grp.cond not in cond_nodes:
-                cond_nodes[grp.cond] = _nodes_touching(tree, deepest, self.conditions[grp.cond])
-            relevant = _nodes_touching(tree, deepest, grp.sources) & cond_nodes[grp.cond]
-            for node_i in sorted(relevant):
-                node = tree[node_i]
-                if node.top % 2:
-                    continue
-                found = self.group_violation_in(node, grp)
-                if found is not None:
-                    problems.append(f"{grp.label()} is violated by a winning play")
-                    if cex is None:
-                        cex = found
-                    break
+                cond_nodes[grp.cond] = tree.touching(self.conditions[grp.cond])
+            relevant = tree.touching(grp.sources) & cond_nodes[grp.cond] & even
+            if not relevant.any():
+                continue
+            found = self.group_violation(tree, relevant, grp)
+            if found is not None:
+                problems.count += 1
+                if len(problems.shown) < _MAX_LISTED:
+                    problems.shown.append(f"{grp.label()} is violated by a winning play")
+                if cex is None:
+                    cex = found
 
         self.stats["assumption_live_groups"] = sum(1 for g in self.groups if g.who == env)
-        if not problems:
+        if not problems.count:
             return CheckResult("winning-complies", True)
         return CheckResult(
             "winning-complies",
             False,
-            f"{len(problems)} constraint(s) of the {env} template are broken by winning plays"
+            f"{problems.count} constraint(s) of the {env} template are broken by winning plays"
             + ("; a winning play that does not comply:" if cex is not None else ""),
-            tuple(problems[:_MAX_LISTED]),
+            tuple(problems.shown),
             counterexample=cex,
         )
 
-    def lasso_through_edge_then_win(self, e: int, tree: list[ParityNode]) -> Lasso | None:
-        in_w = self.in_w.__getitem__
-        w_ok = self.edge_w.__getitem__
-        tail = self.winning_lasso_from(self.tgt[e], tree, in_w, w_ok)
+    def common_even_node(self, tree: ParityTree, u: Ints, w: Ints) -> Ints:
+        """Per pair (u[i], w[i]), the innermost even-topped node containing both (-1 if none)."""
+        a = tree.deepest[u].astype(np.int64)
+        b = tree.deepest[w].astype(np.int64)
+        depth = np.append(tree.depth, -1)  # index -1: "above the roots"
+        parent = np.append(tree.parent, -1)
+        live = np.flatnonzero((a >= 0) & (b >= 0) & (a != b))
+        a[(a < 0) | (b < 0)] = -1
+        while len(live):
+            x, y = a[live], b[live]
+            dx, dy = depth[x], depth[y]
+            up_x, up_y = dx >= dy, dy >= dx
+            x = np.where(up_x, parent[x], x)
+            y = np.where(up_y, parent[y], y)
+            a[live], b[live] = x, y
+            still = (x != y) & (x >= 0) & (y >= 0)
+            a[live[(x != y) & ~still]] = -1
+            live = live[still]
+        near = np.append(tree.nearest(tree.top % 2 == 0), -1)
+        return near[a]
+
+    def lasso_through_edge_then_win(self, e: int, tree: ParityTree) -> Lasso | None:
+        in_w, ew = self.in_w, self.edge_w
+        tail = self.winning_lasso_from(int(self.tgt[e]), tree, in_w, ew)
         if tail is None:
             return None
-        lasso = self.lasso(w_ok, in_w, [e, *tail.prefix_edges], list(tail.cycle_edges))
-        return lasso
+        return self.lasso(ew, in_w, [e, *tail.prefix_edges], list(tail.cycle_edges))
 
-    def group_violation_in(self, node: ParityNode, grp: _Group) -> Lasso | None:
-        """A winning lasso inside ``node`` violating the live group, if any."""
-        mark = self.scratch
-        for v in node.vertices:
-            mark[v] = 1
-        try:
-            ew = self.edge_w
-            internal = [e for e in grp.edges if ew[e] and mark[self.src[e]] and mark[self.tgt[e]]]
-            roots = [s for s in grp.sources if mark[s]]
-        finally:
-            for v in node.vertices:
-                mark[v] = 0
-        cond = self.cond_set(grp.cond)
-        q = node.top
-        saved = [(e, ew[e]) for e in internal]
-        for e in internal:
-            ew[e] = 0
-        try:
-            if internal:
-                comps = self.g.sccs(node.vertices, ew, roots=roots)
-            else:
-                comps = [list(node.vertices)]
-            srcs = set(grp.sources)
-            for comp in comps:
-                cs = set(comp)
-                if not (cs & srcs) or not (cs & cond):
-                    continue
-                tops = [v for v in comp if self.prio[v] == q]
-                if not tops:
-                    continue
-                x = min(tops)
-                ok = ew.__getitem__
-                cycle = self.closed_walk(
-                    x, cs.__contains__, ok, vertex_goals=[cond & cs, srcs & cs]
-                )
-                for e, b in saved:
-                    ew[e] = b
-                saved = []
-                return self.lasso(ew.__getitem__, self.in_w.__getitem__, [], cycle)
-        finally:
-            for e, b in saved:
-                ew[e] = b
+    def group_violation(self, tree: ParityTree, relevant: Bools, grp: _Group) -> Lasso | None:
+        """A winning lasso inside a ``relevant`` node violating the live group, if
+        any: from the first such node in tree order, its first SCC (by
+        smallest vertex) of the node minus H that has a source, a vertex of
+        the condition and a vertex of the node's top priority."""
+        ok = self.edge_w.copy()
+        ok[grp.edges] = False
+        is_src = self.vmask(grp.sources)
+        is_cond = self.vmask(self.conditions[grp.cond])
+        for verts, nodes in tree.levels:
+            pick = relevant[nodes]
+            if not pick.any():
+                continue
+            members, within = verts[pick], nodes[pick]
+            labels, count = self.g.sccs(members, ok, within)
+            if not count:
+                continue
+            inside = labels >= 0
+            lab, mv, node_of = labels[inside], members[inside], within[inside]
+            has_src = np.bincount(lab[is_src[mv]], minlength=count) > 0
+            has_cond = np.bincount(lab[is_cond[mv]], minlength=count) > 0
+            has_top = np.bincount(lab[self.prio[mv] == tree.top[node_of]], minlength=count) > 0
+            good = np.flatnonzero(has_src & has_cond & has_top)
+            if not len(good):
+                continue
+            comp_node = np.zeros(count, dtype=np.int64)
+            comp_node[lab] = node_of
+            # First node in tree order, then first component by smallest vertex.
+            c = int(good[np.lexsort((good, comp_node[good]))[0]])
+            comp = mv[lab == c]
+            q = int(tree.top[comp_node[c]])
+            x = int(comp[self.prio[comp] == q].min())
+            cs = self.vmask(comp)
+            cycle = self.closed_walk(x, cs, ok, vertex_goals=[is_cond & cs, is_src & cs])
+            return self.lasso(self.edge_w, self.in_w, [], cycle)
         return None
 
     # -- (ii) --------------------------------------------------------------------------------
@@ -705,38 +773,40 @@ class _Verifier:
         C (S must contain one); once a branch has decided that S meets C,
         every group with condition C is a plain Streett pair whose sources are
         removed.  Otherwise the search branches on the condition set (drop C /
-        commit to C).  Without branching the search is polynomial,
-        O((g + d)·(n + m)) for g groups; the branching is bounded by the
-        number of distinct condition sets, and cannot be avoided for arbitrary
-        files: a live group {C = {a}, H = {b → sink}} forbids a and b on one
-        cycle, and cycles avoiding forbidden pairs are NP-hard to find
-        (Gabow, Maheshwari and Osterweil, IEEE TSE 2(3), 1976,
-        doi:10.1109/TSE.1976.233814), so (ii) is coNP-hard in general.
+        commit to C).  Every component of a round is refined at once (see
+        :class:`_StreettRefinement`).  Without branching the search is
+        polynomial, O((g + h)·(n + m)) for g groups and a tree of height h;
+        the branching is bounded by the number of distinct condition sets,
+        and cannot be avoided for arbitrary files: a live group
+        {C = {a}, H = {b → sink}} forbids a and b on one cycle, and cycles
+        avoiding forbidden pairs are NP-hard to find (Gabow, Maheshwari and
+        Osterweil, IEEE TSE 2(3), 1976, doi:10.1109/TSE.1976.233814), so (ii)
+        is coNP-hard in general.
         """
-        ur, uh = self.unsafe["robot"], self.unsafe["human"]
-        cr, ch = self.co_live["robot"], self.co_live["human"]
-        ew = self.edge_w
-        ok2 = bytearray(
-            1 if ew[e] and not (ur[e] or uh[e] or cr[e] or ch[e]) else 0 for e in range(self.m)
-        )
+        ok2 = self.not_unsafe()
+        for who in ("robot", "human"):
+            ok2 &= ~self.co_live[who]
         tree = parity_tree(self.g, self.w, ok2)
         self.stats["tree_ii_nodes"] = len(tree)
         refine = _StreettRefinement(self, ok2, self.max_steps)
-        found: list[int] | None = None
-        for node in tree:
-            if node.top % 2 == 1:
-                found = refine.search(list(node.vertices), node.top)
-                if found is not None:
-                    break
+        found: Ints | None = None
+        odd = tree.top % 2 == 1
+        for verts, nodes in tree.levels:
+            pick = odd[nodes]
+            if not pick.any():
+                continue
+            found = refine.search(verts[pick], nodes[pick], tree.top)
+            if found is not None:
+                break
         self.stats["refinement_steps"] = refine.steps
         self.stats["refinement_branches"] = refine.branches
+        self.stats["refinement_rounds"] = refine.rounds
         if found is None:
             return CheckResult("compliant-wins", True)
-        comp = set(found)
-        q = max(self.prio[v] for v in found)
-        x = min(v for v in found if self.prio[v] == q)
-        cycle = self.fair_cycle(x, comp, ok2)
-        cex = self.lasso(self.not_unsafe_fn(), self.in_w.__getitem__, [], cycle)
+        q = int(self.prio[found].max())
+        x = int(found[self.prio[found] == q].min())
+        cycle = self.fair_cycle(x, found, ok2)
+        cex = self.lasso(self.not_unsafe(), self.in_w, [], cycle)
         return CheckResult(
             "compliant-wins",
             False,
@@ -744,30 +814,36 @@ class _Verifier:
             counterexample=cex,
         )
 
-    def fair_cycle(self, x: int, comp: set[int], ok: bytearray) -> list[int]:
+    def fair_cycle(self, x: int, comp: Ints, ok: Bools) -> list[int]:
         """A short closed walk through ``x`` inside the fair component ``comp``
         that satisfies every live group: start with a shortest cycle, and
         while the walk meets a group's condition and sources without taking
         one of its edges, add a detour through such an edge (``comp`` has
         one, being fair).  Each group is repaired at most once, so this
         terminates, and the walk stays inside ``comp`` and ``ok``."""
-        inside, edge_ok = comp.__contains__, ok.__getitem__
+        inside = self.vmask(comp)
         groups = [
-            (set(g.sources), self.cond_set(g.cond), set(g.edges))
+            g
             for g in self.groups
-            if comp.intersection(g.sources) and comp & self.cond_set(g.cond)
+            if inside[g.sources].any() and inside[self.conditions[g.cond]].any()
         ]
-        walk = self.closed_walk(x, inside, edge_ok)
+        walk = self.closed_walk(x, inside, ok)
         while True:
-            seen_v = {self.src[e] for e in walk}
-            taken = set(walk)
+            seen_v = self.src[np.asarray(walk)]
+            taken = np.asarray(walk, dtype=np.int64)
             need = next(
-                (h for srcs, c, h in groups if seen_v & srcs and seen_v & c and not taken & h),
+                (
+                    g.edges
+                    for g in groups
+                    if np.isin(seen_v, g.sources).any()
+                    and np.isin(seen_v, self.conditions[g.cond]).any()
+                    and not np.isin(taken, g.edges).any()
+                ),
                 None,
             )
             if need is None:
                 return walk
-            walk += self.closed_walk(x, inside, edge_ok, edge_goals=[need])
+            walk += self.closed_walk(x, inside, ok, edge_goals=[need])
 
     # -- (iii), (iv) -------------------------------------------------------------------------
 
@@ -782,33 +858,26 @@ class _Verifier:
         who = _OWNER[player]
         strict = player == self.sys_player
         unsafe, co_live = self.unsafe[who], self.co_live[who]
-        bad = []
-        for v in self.w:
-            if self.owner[v] != player:
-                continue
-            if strict:
-                allowed = any(not unsafe[e] and not co_live[e] for e in self.g.out[v])
-            else:
-                allowed = any(not unsafe[e] for e in self.g.out[v])
-            if not allowed:
-                bad.append(v)
-        if not bad:
+        allowed = ~unsafe & ~co_live if strict else ~unsafe
+        has = self.g.out_degree(allowed) > 0
+        bad = np.flatnonzero(self.in_w & (self.owner == player) & ~has)
+        if not len(bad):
             return CheckResult(name, True)
         ids = self.ids
         what = "unsafe or co-live" if strict else "unsafe"
-        v0 = bad[0]
+        v0 = int(bad[0])
         details = tuple(
-            f"edge {e} {self.edge_text(e)}: " + ("unsafe" if unsafe[e] else "co-live")
-            for e in self.g.out[v0]
+            f"edge {e} {self.edge_text(int(e))}: " + ("unsafe" if unsafe[e] else "co-live")
+            for e in self.g.out_edges(v0)
         ) or ("it has no out-edge at all",)
         return CheckResult(
             name,
             False,
             f"{len(bad)} {who} vertex(es) of the region have only {what} edges: "
-            + _listing(ids[v] for v in bad)
+            + _listing(ids[bad])
             + f"; the edges of vertex {ids[v0]}:",
             details[:_MAX_LISTED],
-            vertex=ids[v0],
+            vertex=int(ids[v0]),
         )
 
     # -- status --------------------------------------------------------------------------------
@@ -827,15 +896,14 @@ class _Verifier:
                 f"{'' if coop_win else 'not '}in the cooperative region"
             )
         if d.zero_sum is not None:
-            rr = d.zero_sum.tolist()
-            outside = [v for v in rr if not self.in_w[v]]
-            if outside:
-                ids = d.ids.tolist()
+            rr = np.asarray(d.zero_sum, dtype=np.int64)
+            outside = rr[~self.in_w[rr]]
+            if len(outside):
                 problems.append(
                     "the zero-sum region is not inside the cooperative region: "
-                    + _listing(ids[v] for v in outside)
+                    + _listing(self.ids[outside])
                 )
-            alone = d.initial in set(rr)
+            alone = bool(np.any(rr == d.initial))
             for key in ("wins_alone", "robot_wins_alone"):  # current name, early draft's name
                 if key in d.status and d.status[key] is not alone:
                     problems.append(
@@ -855,19 +923,23 @@ class _Verifier:
             dead = self.unsafe[who]
             colive = self.co_live[who]
             for j, grp in enumerate(t.live_groups):
-                if not grp.edges:
+                edges = np.asarray(grp.edges, dtype=np.int64)
+                if not len(edges):
                     out.append(
                         f"templates.{who}.live_groups[{j}] has no edges (it constrains nothing)"
                     )
-                elif all(dead[e] or colive[e] for e in grp.edges):
+                elif bool(np.all(dead[edges] | colive[edges])):
                     out.append(
                         f"templates.{who}.live_groups[{j}]: every edge is unsafe or co-live in the "
                         "same template, so its sources can only be visited finitely often"
                     )
-            outside = [e for e in (*t.unsafe, *t.co_live) if not self.in_w[self.src[e]]]
+            outside = sum(
+                int(np.count_nonzero(~self.in_w[self.src[np.asarray(es, dtype=np.int64)]]))
+                for es in (t.unsafe, t.co_live)
+            )
             if outside:
                 out.append(
-                    f"templates.{who}: {len(outside)} unsafe/co-live edge(s) leave vertices "
+                    f"templates.{who}: {outside} unsafe/co-live edge(s) leave vertices "
                     "outside the cooperative region (they never matter)"
                 )
         return out
@@ -879,291 +951,304 @@ class _Verifier:
         return f"({arrow}{', ' + act if act else ''})"
 
 
+
+def _lookup(table: tuple[Ints, Ints], keys: Ints) -> Ints:
+    """The counts of ``keys`` in a tally (0 for absent keys)."""
+    u, c = table
+    if not len(u):
+        return np.zeros(len(keys), dtype=np.int64)
+    at = np.minimum(np.searchsorted(u, keys), len(u) - 1)
+    return np.where(u[at] == keys, c[at], 0)
+
+
+def _member(sorted_keys: Ints, keys: Ints) -> Bools:
+    if not len(sorted_keys):
+        return np.zeros(len(keys), dtype=bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return sorted_keys[at] == keys
+
+
+@dataclass
+class _Family:
+    """Disjoint components refined together (one depth of the tree, or one branch).
+
+    ``members`` (sorted vertices) are fixed for the family's life; ``comp``
+    (aligned) is each member's component, -1 once removed.  ``q``,
+    ``origin`` (the tree node it came from) and the committed condition sets
+    (keys ``component · K + condition``) are per component.  The edges and
+    incidences are in member positions, restricted to the family once.
+    """
+
+    members: Ints
+    comp: Ints
+    q: Ints
+    origin: Ints
+    commits: Ints
+    ls: Ints
+    lt: Ints
+    src_v: Ints
+    src_g: Ints
+    src_c: Bools
+    cond_v: Ints
+    cond_k: Ints
+    h_s: Ints
+    h_t: Ints
+    h_g: Ints
+
+
 class _StreettRefinement:
     """The search of check (ii): SCC refinement for live groups and one parity level.
 
-    ``search(K, q)`` returns the vertices of a non-trivial SCC S ⊆ K (over the
-    edges ``ok``) that contains a vertex of priority q and satisfies every
-    live group, or None.  Every vertex removal is justified in
-    :meth:`_Verifier.check_compliant_wins`; a task is (component, committed
-    condition sets).
+    ``search(vertices, nodes, tops)`` looks, in every odd-topped node of one
+    depth of the tree at once, for a non-trivial SCC S (over the edges
+    ``ok``) that contains a vertex of the node's top priority and satisfies
+    every live group, and returns the first one in node order, or None.
+
+    Each round handles every open component of a family with whole-array
+    operations: per (component, group) and (component, condition set) counts
+    by one sort of the incidence keys, the forced rules of
+    :meth:`_Verifier.check_compliant_wins` applied to every violated pair at
+    once (each rule's removal is justified on the component alone, so their
+    union is too), then one SCC pass over what remains.  A component where no
+    rule removes anything is final: fair (every group satisfied), empty of
+    q-vertices (dropped) or undecided, in which case it branches into two
+    families, as in the one-component-at-a-time search.
     """
 
-    def __init__(self, v: _Verifier, ok: bytearray, max_steps: int) -> None:
+    def __init__(self, v: _Verifier, ok: Bools, max_steps: int) -> None:
         self.v = v
         self.ok = ok
         self.max_steps = max_steps
         self.steps = 0
         self.branches = 0
-        # Sparse incidence maps (most vertices and edges are in no group).
-        self.src_groups: dict[int, list[int]] = {}
-        self.edge_groups: dict[int, list[int]] = {}
-        self.cond_of: dict[int, list[int]] = {}
-        used = sorted({g.cond for g in v.groups})
-        for j, g in enumerate(v.groups):
-            for s in g.sources:
-                self.src_groups.setdefault(s, []).append(j)
-            for e in g.edges:
-                self.edge_groups.setdefault(e, []).append(j)
-        for k in used:
-            for x in v.conditions[k]:
-                self.cond_of.setdefault(x, []).append(k)
-        # Flags and degree counters in flat lists: the cascade touches every
-        # removed vertex's edges, so constant factors matter (70k vertices).
-        self.edge_flag = bytearray(v.m)
-        for e in self.edge_groups:
-            self.edge_flag[e] = 1
-        self.vertex_flag = bytearray(v.n)
-        for x in (*self.src_groups, *self.cond_of):
-            self.vertex_flag[x] = 1
-        self.out_deg = [0] * v.n
-        self.in_deg = [0] * v.n
-        self.group_cond = [g.cond for g in v.groups]
+        self.rounds = 0
+        groups = v.groups
+        self.G = max(len(groups), 1)
+        used = sorted({g.cond for g in groups})
+        self.K = max(len(used), 1)
+        index = {k: i for i, k in enumerate(used)}
+        self.group_k = np.array([index[g.cond] for g in groups], dtype=np.int64)
+        self.k_name = np.array(used, dtype=np.int64)
+        scratch = np.zeros(v.n, dtype=bool)
+        src_v, src_g, src_c = [], [], []
+        for j, g in enumerate(groups):
+            cond = v.conditions[g.cond]
+            scratch[cond] = True
+            src_v.append(g.sources)
+            src_g.append(np.full(len(g.sources), j, dtype=np.int64))
+            src_c.append(scratch[g.sources])
+            scratch[cond] = False
+        def cat(parts: list[Any], dt: Any) -> Any:
+            return np.concatenate(parts).astype(dt) if parts else np.zeros(0, dtype=dt)
 
-    def search(self, members: list[int], q: int) -> list[int] | None:
-        tasks: list[tuple[list[int], frozenset[int]]] = [(members, frozenset())]
-        while tasks:
-            comp, committed = tasks.pop()
-            self.steps += 1
-            if self.steps > self.max_steps:
+        self.src_v = cat(src_v, np.int64)
+        self.src_g = cat(src_g, np.int64)
+        self.src_c = cat(src_c, bool)
+        self.cond_v = cat([v.conditions[k] for k in used], np.int64)
+        self.cond_k = cat([np.full(len(v.conditions[k]), i, dtype=np.int64)
+                           for i, k in enumerate(used)], np.int64)
+        h_e = cat([g.edges for g in groups], np.int64)
+        h_g = cat([np.full(len(g.edges), j, dtype=np.int64) for j, g in enumerate(groups)],
+                  np.int64)
+        keep = ok[h_e]  # an edge outside ``ok`` is never inside a component
+        self.h_e, self.h_g = h_e[keep], h_g[keep]
+        self._pos = np.full(v.n, -1, dtype=np.int64)
+
+    def _family(self, members: Ints, comp: Ints, q: Ints, origin: Ints, commits: Ints) -> _Family:
+        v = self.v
+        ls, lt = v.g.subgraph_edges(members, self.ok, comp)
+        pos = self._pos
+        pos[members] = np.arange(len(members))
+        try:
+            sl = pos[self.src_v]
+            si = sl >= 0
+            cl = pos[self.cond_v]
+            ci = cl >= 0
+            hs, ht = pos[v.src[self.h_e]], pos[v.tgt[self.h_e]]
+            hi = (hs >= 0) & (ht >= 0)
+        finally:
+            pos[members] = -1
+        return _Family(members, comp, q, origin, commits, ls, lt,
+                       sl[si], self.src_g[si], self.src_c[si], cl[ci], self.cond_k[ci],
+                       hs[hi], ht[hi], self.h_g[hi])
+
+    def search(self, vertices: Ints, nodes: Ints, tops: Ints) -> Ints | None:
+        """The first fair component (vertices) of the odd nodes given by
+        ``vertices``/``nodes`` (one depth of the tree), or None."""
+        order = distinct(nodes)
+        comp = np.searchsorted(order, nodes).astype(np.int64)
+        start = self._family(
+            vertices, comp, tops[order], order, np.zeros(0, dtype=np.int64)
+        )
+        work = [start]
+        best: tuple[int, Ints] | None = None
+        while work:
+            fam = work.pop()
+            found = self._refine(fam, work, best[0] if best else None)
+            if found is not None and (best is None or found[0] < best[0]):
+                best = found
+        return None if best is None else best[1]
+
+    def _refine(
+        self, f: _Family, work: list[_Family], bound: int | None
+    ) -> tuple[int, Ints] | None:
+        """Refine a family to the end; push branch families on ``work``.
+        Returns the fair component of the smallest origin (below ``bound``)."""
+        v, G, K = self.v, self.G, self.K
+        prio = v.prio[f.members]
+        best: tuple[int, Ints] | None = None
+        while True:
+            ncomp = len(f.q)
+            if bound is not None or best is not None:
+                limit = min(x for x in (bound, best[0] if best else None) if x is not None)
+                # A component can only matter if it comes from an earlier node.
+                drop = f.origin >= limit
+                if drop.any():
+                    f.comp[(f.comp >= 0) & drop[np.maximum(f.comp, 0)]] = -1
+            self.steps += ncomp
+            self.rounds += 1
+            # Without branching every round shrinks every open component, so the
+            # search ends by itself; the budget only bounds the branching.
+            if self.steps > self.max_steps and self.branches:
                 raise LimitExceeded(
                     f"check (ii) gave up after {self.max_steps} refinement steps: the live "
-                    f"groups need branching over {len({g.cond for g in self.v.groups})} "
+                    f"groups need branching over {len({g.cond for g in v.groups})} "
                     "condition sets (docs/verifier.md, Complexity)"
                 )
-            found = self._process(comp, q, committed, tasks)
-            if found is not None:
-                return found
-        return None
+            comp = f.comp
+            alive = comp >= 0
+            if not alive.any():
+                return best
+            cq = np.where(alive, f.q[np.maximum(comp, 0)], -1)
+            is_q = alive & (prio == cq)
+            q_count = np.bincount(comp[is_q], minlength=ncomp)
+            # Per (component, group): sources present, sources in the condition, H edges inside.
+            sc = comp[f.src_v]
+            si = sc >= 0
+            s_key = sc[si] * G + f.src_g[si]
+            size_g, size_k = ncomp * G, ncomp * K
+            src_tab = count_pairs(s_key, size_g)
+            srcc_tab = count_pairs(s_key[f.src_c[si]], size_g)
+            hc = comp[f.h_s]
+            hi = (hc >= 0) & (hc == comp[f.h_t])
+            h_tab = count_pairs(hc[hi] * G + f.h_g[hi], size_g)
+            cc = comp[f.cond_v]
+            ci = cc >= 0
+            c_key = cc[ci] * K + f.cond_k[ci]
+            cond_tab = count_pairs(c_key, size_k)
+            qcond_tab = count_pairs(c_key[is_q[f.cond_v[ci]]], size_k)
+            pairs, n_src = src_tab
+            pc, pj = pairs // G, pairs % G
+            pk = pc * K + self.group_k[pj]
+            n_cond = _lookup(cond_tab, pk)
+            violated = (n_cond > 0) & (_lookup(h_tab, pairs) == 0) & (q_count[pc] > 0)
+            n_srcc = _lookup(srcc_tab, pairs)
+            rule_a = violated & (_member(f.commits, pk) | (n_srcc == n_src))
+            rule_b = violated & ~rule_a & (n_srcc == n_cond)
+            rule_c = violated & ~rule_a & ~rule_b & (_lookup(qcond_tab, pk) == q_count[pc])
+            stuck = violated & ~(rule_a | rule_b | rule_c)
+            drop_src = np.sort(pairs[rule_a | rule_c])
+            drop_cond = distinct(pk[rule_b])
+            remove = np.zeros(len(comp), dtype=bool)
+            if len(drop_src):
+                hit = np.flatnonzero(si)[_member(drop_src, s_key)]
+                remove[f.src_v[hit]] = True
+            if len(drop_cond):
+                hit = np.flatnonzero(ci)[_member(drop_cond, c_key)]
+                remove[f.cond_v[hit]] = True
+            changed = np.zeros(ncomp, dtype=bool)
+            changed[comp[remove & alive]] = True
+            empty = q_count == 0
+            bad = np.zeros(ncomp, dtype=bool)
+            bad[pc[violated]] = True
+            fair = ~changed & ~empty & ~bad
+            undecided = np.zeros(ncomp, dtype=bool)
+            undecided[pc[stuck]] = True
+            undecided &= ~changed & ~empty
+            if fair.any():
+                c = int(np.flatnonzero(fair)[np.argmin(f.origin[fair])])
+                if best is None or int(f.origin[c]) < best[0]:
+                    best = (int(f.origin[c]), f.members[comp == c])
+            new_commits = distinct(pk[rule_c])
+            if undecided.any():
+                self._branch(f, undecided, pc[stuck], pj[stuck], work)
+            # Continue with the components that lost vertices.
+            keep = alive & changed[np.maximum(comp, 0)] & ~remove
+            if not keep.any():
+                return best
+            commits = distinct(np.concatenate([f.commits, new_commits]))
+            self._split(f, keep, commits)
 
-    def _process(
-        self,
-        comp: list[int],
-        q: int,
-        committed: frozenset[int],
-        tasks: list[tuple[list[int], frozenset[int]]],
-    ) -> list[int] | None:
-        """Refine one strongly connected ``comp``; push its sub-tasks.
+    def _split(self, f: _Family, keep: Bools, commits: Ints) -> None:
+        """Re-split the kept members into SCCs; components inherit q, origin, commits."""
+        K = self.K
+        comp = np.where(keep, f.comp, -1)
+        edge = (comp[f.ls] >= 0) & (comp[f.ls] == comp[f.lt])
+        f.ls, f.lt = f.ls[edge], f.lt[edge]
+        labels, count = scc_labels(len(comp), f.ls, f.lt, self.v.g.parallel)
+        parent = np.zeros(count, dtype=np.int64)
+        has = labels >= 0
+        parent[labels[has]] = comp[has]
+        if len(commits):
+            pc, pk = commits // K, commits % K
+            order = np.argsort(parent, kind="stable")
+            lo = np.searchsorted(parent[order], pc, side="left")
+            hi = np.searchsorted(parent[order], pc, side="right")
+            kids = order[spans(lo, hi)]
+            f.commits = distinct(kids * K + np.repeat(pk, hi - lo))
+        else:
+            f.commits = commits
+        f.q, f.origin = f.q[parent], f.origin[parent]
+        f.comp = labels.astype(np.int64)
 
-        Forced removals cascade on the vertex set X (initially ``comp``)
-        before any SCC is recomputed: every rule stays valid for subsets of X
-        (no H edge inside X means none inside any sub-cycle; the inclusions
-        the rules test are inherited), so removing the sources of one layer
-        of live groups may at once violate the next layer, and a whole
-        "onion" of layers is peeled in O(|comp| + edges) instead of one SCC
-        pass per layer.  Counters per group (sources in X, H edges inside X)
-        and per condition set (vertices in X, priority-q vertices in X) are
-        updated as vertices leave X.
-        """
-        v = self.v
-        prio, out, inc, src, tgt, ok = v.prio, v.g.out, v.g.inc, v.src, v.tgt, self.ok
-        group_cond, edge_groups = self.group_cond, self.edge_groups
-        src_groups, cond_of = self.src_groups, self.cond_of
-        mark = v.scratch
-        for x in comp:
-            mark[x] = 1
-        try:
-            src_count: dict[int, int] = {}
-            cond_count: dict[int, int] = {}
-            # The members of comp per group (sources) and per condition set:
-            # groups and condition sets can be far larger than comp.
-            src_in: dict[int, list[int]] = {}
-            cond_in: dict[int, list[int]] = {}
-            q_cond: dict[int, int] = {}
-            h_count: dict[int, int] = {}
-            out_deg, in_deg = self.out_deg, self.in_deg
-            eflag, vflag = self.edge_flag, self.vertex_flag
-            q_count = 0
-            for x in comp:
-                out_deg[x] = in_deg[x] = 0
-            for x in comp:
-                for e in out[x]:
-                    if ok[e]:
-                        w = tgt[e]
-                        if mark[w]:
-                            out_deg[x] += 1
-                            in_deg[w] += 1
-            for x in comp:
-                for j in src_groups.get(x, ()):
-                    src_count[j] = src_count.get(j, 0) + 1
-                    src_in.setdefault(j, []).append(x)
-                is_q = prio[x] == q
-                q_count += is_q
-                for k in cond_of.get(x, ()):
-                    cond_count[k] = cond_count.get(k, 0) + 1
-                    cond_in.setdefault(k, []).append(x)
-                    if is_q:
-                        q_cond[k] = q_cond.get(k, 0) + 1
-                for e in out[x]:
-                    if e in edge_groups and ok[e] and mark[tgt[e]]:
-                        for j in edge_groups[e]:
-                            h_count[j] = h_count.get(j, 0) + 1
-            commit = set(committed)
-
-            def violated(j: int) -> bool:
-                return (
-                    src_count.get(j, 0) > 0
-                    and cond_count.get(group_cond[j], 0) > 0
-                    and not h_count.get(j, 0)
-                )
-
-            def forced(j: int) -> list[int] | None:
-                k = group_cond[j]
-                sources = [s for s in src_in[j] if mark[s]]
-                cset = v.cond_set(k)
-                if k in commit or all(s in cset for s in sources):
-                    return sources
-                if cond_count[k] <= len(sources):
-                    members = [c for c in cond_in[k] if mark[c]]
-                    if set(members) <= set(sources):
-                        return members
-                if q_cond.get(k, 0) == q_count:
-                    commit.add(k)
-                    return sources
-                return None
-
-            pending = sorted((j for j in src_count if not h_count.get(j, 0)), reverse=True)
-
-            # Vertices left without an in- or out-edge inside X lie on no cycle of X.
-            trim = [x for x in comp if not out_deg[x] or not in_deg[x]]
-
-            def remove(x: int) -> None:
-                nonlocal q_count
-                for e in out[x]:
-                    if ok[e]:
-                        w = tgt[e]
-                        if not mark[w]:
-                            continue
-                        if eflag[e]:
-                            for j in edge_groups[e]:
-                                h_count[j] -= 1
-                                if h_count[j] == 0:
-                                    pending.append(j)
-                        if w != x:
-                            in_deg[w] -= 1
-                            if not in_deg[w]:
-                                trim.append(w)
-                for e in inc[x]:
-                    u = src[e]
-                    if u != x and ok[e] and mark[u]:
-                        if eflag[e]:
-                            for j in edge_groups[e]:
-                                h_count[j] -= 1
-                                if h_count[j] == 0:
-                                    pending.append(j)
-                        out_deg[u] -= 1
-                        if not out_deg[u]:
-                            trim.append(u)
-                is_q = prio[x] == q
-                q_count -= is_q
-                mark[x] = 0
-                if not vflag[x]:
-                    return
-                for j in src_groups.get(x, ()):
-                    src_count[j] -= 1
-                for k in cond_of.get(x, ()):
-                    cond_count[k] -= 1
-                    if is_q:
-                        q_cond[k] -= 1
-
-            removed_any = False
-            stuck: set[int] = set()
-            while q_count:
-                changed = False
-                while (pending or trim) and q_count:
-                    if trim:
-                        x = trim.pop()
-                        if mark[x]:
-                            remove(x)
-                            changed = removed_any = True
-                        continue
-                    j = pending.pop()
-                    if not violated(j):
-                        continue
-                    drop = forced(j)
-                    if drop is None:
-                        stuck.add(j)
-                        continue
-                    stuck.discard(j)
-                    for x in drop:
-                        if mark[x]:
-                            remove(x)
-                    changed = removed_any = True
-                if not changed or not stuck:
-                    break
-                pending.extend(sorted(stuck, reverse=True))
-                stuck.clear()
-            if not q_count:
-                return None  # S must contain a vertex of priority q
-            g = v.g
-            if removed_any:
-                rest = [x for x in comp if mark[x]]
-                frozen = frozenset(commit)
-                tasks.extend((c, frozen) for c in reversed(g.sccs(rest, ok)))
-                return None
-            still = sorted(j for j in stuck if violated(j))
-            if not still:
-                return comp  # strongly connected, a q-vertex, every live group satisfied
-            # No forced move: S either avoids C_k (branch A) or meets it (branch B).
-            self.branches += 1
-            k0 = group_cond[still[0]]
-            drop_a = {c for c in cond_in[k0] if mark[c]}
-            drop_b = {s for j in still if group_cond[j] == k0 for s in src_in[j] if mark[s]}
-            rest_a = [x for x in comp if x not in drop_a]
-            rest_b = [x for x in comp if x not in drop_b]
-            frozen_a = frozenset(commit)
-            frozen_b = frozenset(commit | {k0})
-        finally:
-            for x in comp:
-                mark[x] = 0
-        tasks.extend((c, frozen_a) for c in reversed(g.sccs(rest_a, ok)))
-        tasks.extend((c, frozen_b) for c in reversed(g.sccs(rest_b, ok)))
-        return None
+    def _branch(
+        self, f: _Family, undecided: Bools, sc: Ints, sj: Ints, work: list[_Family]
+    ) -> None:
+        """Branch every undecided component on the condition set of its first
+        violated group: (A) the cycle avoids C (remove C), (B) it meets C
+        (commit to C; remove the sources of its violated groups with that
+        condition).  Each branch is a new family."""
+        K = self.K
+        cs = np.flatnonzero(undecided)
+        self.branches += len(cs)
+        sel = undecided[sc]
+        sc, sj = sc[sel], sj[sel]
+        order = np.lexsort((sj, sc))
+        sc, sj = sc[order], sj[order]
+        first = first_occurrences(sc)
+        k0 = np.zeros(len(f.q), dtype=np.int64)
+        k0[sc[first]] = self.group_k[sj[first]]
+        comp = f.comp
+        member = (comp >= 0) & undecided[np.maximum(comp, 0)]
+        # (A): drop the members of C_k0.
+        drop_a = np.zeros(len(comp), dtype=bool)
+        cc = comp[f.cond_v]
+        hit = (cc >= 0) & undecided[np.maximum(cc, 0)] & (f.cond_k == k0[np.maximum(cc, 0)])
+        drop_a[f.cond_v[hit]] = True
+        # (B): drop the sources of the violated groups with condition k0.
+        same = self.group_k[sj] == k0[sc]
+        b_keys = distinct(sc[same] * self.G + sj[same])
+        s_key = comp[f.src_v] * self.G + f.src_g
+        ok_src = (comp[f.src_v] >= 0) & _member(b_keys, s_key)
+        drop_b = np.zeros(len(comp), dtype=bool)
+        drop_b[f.src_v[ok_src]] = True
+        keys = f.commits[undecided[f.commits // K]]
+        for drop, extra in ((drop_a, np.zeros(0, dtype=np.int64)), (drop_b, cs * K + k0[cs])):
+            keep = member & ~drop
+            idx = np.flatnonzero(member)
+            sub = self._family(
+                f.members[idx], comp[idx], f.q, f.origin, distinct(np.concatenate([keys, extra]))
+            )
+            sub_keep = keep[idx]
+            self._split(sub, sub_keep, sub.commits)
+            if len(sub.q):
+                work.append(sub)
 
 
-def _deepest_node(tree: list[ParityNode], n: int) -> list[int]:
-    """For each vertex, the deepest tree node containing it (-1 if none);
-    parents precede children, so the last node seen is the deepest."""
-    deepest = [-1] * n
-    for i, node in enumerate(tree):
-        for v in node.vertices:
-            deepest[v] = i
-    return deepest
 
-
-def _ancestors(tree: list[ParityNode], i: int) -> Iterable[int]:
-    while i >= 0:
-        yield i
-        i = tree[i].parent
-
-
-def _common_even_ancestor(tree: list[ParityNode], deepest: list[int], u: int, w: int) -> int | None:
-    """The innermost even-topped node containing both ``u`` and ``w``."""
-    if deepest[u] < 0 or deepest[w] < 0:
-        return None
-    up = set(_ancestors(tree, deepest[u]))
-    for i in _ancestors(tree, deepest[w]):
-        if i in up and tree[i].top % 2 == 0:
-            return i
-    return None
-
-
-def _nodes_touching(
-    tree: list[ParityNode], deepest: list[int], vertices: Iterable[int]
-) -> set[int]:
-    """Indices of the tree nodes that contain at least one of ``vertices``."""
-    seen: set[int] = set()
-    for v in vertices:
-        i = deepest[v]
-        while i >= 0 and i not in seen:
-            seen.add(i)
-            i = tree[i].parent
-    return seen
-
-
-def _listing(items: Iterable[int]) -> str:
-    items = list(items)
-    shown = ", ".join(str(x) for x in items[:_MAX_LISTED])
+def _listing(items: Any) -> str:
+    items = np.asarray(items).reshape(-1)
+    shown = ", ".join(str(int(x)) for x in items[:_MAX_LISTED])
     return shown + (f", … ({len(items)} in all)" if len(items) > _MAX_LISTED else "")
 
 
@@ -1190,7 +1275,8 @@ def _vertex_label(d: VerifierInput, v: int) -> str:
 
 def render_lasso(d: VerifierInput, lasso: Lasso) -> list[str]:
     """The lasso as a sequence of states and actions, prefix then cycle."""
-    pos = {int(v): i for i, v in enumerate(d.ids.tolist())}
+    every = list(lasso.prefix) + list(lasso.cycle)
+    pos = dict(zip(every, _positions_of(d, every), strict=True))
 
     def edge_line(e: int) -> str:
         act = d.action[e] if d.action is not None else None
@@ -1245,6 +1331,13 @@ def verify(data: VerifierInput, *, max_steps: int = DEFAULT_MAX_STEPS) -> Verify
     v = _Verifier(data)
     v.max_steps = max_steps
     v.stats["seconds_setup"] = time.perf_counter() - t0
+    return run_checks(v, data, t0)
+
+
+def run_checks(v: Any, data: VerifierInput, t0: float) -> VerifyReport:
+    """Run the checks of a checker ``v`` (``check_ownership`` … ``check_status``,
+    ``warnings``, ``stats``) in the order of :data:`CHECK_NAMES` and confirm
+    every counterexample; ``t0`` is when the work started."""
     runs: list[tuple[str, Callable[[], CheckResult]]] = [
         ("ownership", v.check_ownership),
         ("region", v.check_region),

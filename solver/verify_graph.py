@@ -1,333 +1,514 @@
-"""Graph primitives of the independent verifier: SCCs, the parity tree, paths.
+"""Graph kernels of the independent verifier: CSR arrays, SCCs, the parity tree, paths.
 
 This module deliberately shares no code with the solvers (``attractor``,
 ``scc``, ``zielonka``, ``templates``): a verifier that reused the solver's SCC
 routine would inherit its bugs (docs/architecture.md §8, after oink's ``verifier.cpp``).
-The traversals work on plain Python lists, which are faster to index one
-element at a time than numpy arrays, and are iterative, so a 70k-vertex game
-needs no recursion limit; SCCs of large subgraphs go to SciPy's C routine when
-SciPy is installed (same results, checked against Tarjan and networkx in the
-tests).
+Everything is whole-array work: the game is a CSR structure of int32 (or
+int64) arrays, a subgraph is a sorted array of member vertices with an edge
+mask over edge ids, SCCs come from SciPy's compiled
+``connected_components(connection="strong")`` (Pearce's variant of Tarjan's
+algorithm), and searches advance a whole BFS frontier per numpy step, so no
+Python object is created per vertex or per edge.
 
 Conventions: vertices are positions ``0 … n-1``; edges are the ids of the
-templates file (positions in its ``edges`` columns).  A *subgraph* is given by
-a list of member vertices and an ``edge_ok`` bytearray over edge ids; an edge
-belongs to the subgraph iff ``edge_ok[e]`` and both its ends are members.
-
-A strongly connected component is called *non-trivial* when it contains at
-least one edge of the subgraph (two or more vertices, or a self-loop).  The
-edge set of a non-trivial component is the set of edges taken infinitely
-often by some play (a closed walk can cover it), which is why every emptiness
-question of the verifier reduces to questions about such components
-(Emerson and Lei 1987, §3; Lichtenstein and Pnueli 1985).
+templates file (positions in its ``edges`` columns).  A strongly connected
+component is called *non-trivial* when it contains at least one edge of the
+subgraph (two or more vertices, or a self-loop).  The edge set of a
+non-trivial component is the set of edges taken infinitely often by some play
+(a closed walk can cover it), which is why every emptiness question of the
+verifier reduces to questions about such components (Emerson and Lei 1987,
+§3; Lichtenstein and Pnueli 1985).
 """
 
 from __future__ import annotations
 
-from collections import deque
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
-try:  # SciPy's SCC routine (C) is used for large subgraphs when it is installed.
-    from scipy.sparse import csr_matrix as _csr_matrix
-    from scipy.sparse.csgraph import connected_components as _connected_components
-except ImportError:  # pragma: no cover - exercised only without SciPy
-    _connected_components = None
+__all__ = [
+    "Bools",
+    "Graph",
+    "Ints",
+    "ParityTree",
+    "count_pairs",
+    "distinct",
+    "first_occurrences",
+    "gather_ranges",
+    "parity_tree",
+    "scc_labels",
+    "spans",
+    "tally",
+]
 
-#: Subgraphs with at least this many vertices go to SciPy when it is available.
-SCIPY_MIN_VERTICES = 256
+Bools = npt.NDArray[np.bool_]
+Ints = npt.NDArray[np.signedinteger[Any]]
 
-__all__ = ["Graph", "ParityNode", "Pred", "parity_tree"]
+#: Below this fraction of the vertices, a subgraph's edges are gathered from
+#: its members' CSR rows instead of filtering the whole edge array.
+_GATHER_FRACTION = 16
 
-#: A membership test or edge filter; any truthy result counts (bytearray.__getitem__ works).
-Pred = Callable[[int], object]
+
+def index_dtype(count: int) -> type[np.signedinteger[Any]]:
+    """The narrowest signed type that holds every index below ``count`` (and -1)."""
+    return np.int32 if count < 2**31 - 1 else np.int64
+
+
+def distinct(values: Any) -> Ints:
+    """The sorted distinct values of an integer array.
+
+    By sorting: ``np.unique`` of numpy 2.3+ takes a hash-table path that is
+    60 times slower on a few million integers (13 s for 4 M on the benchmark
+    machine, against 0.2 s for a sort)."""
+    a = np.sort(np.asarray(values).reshape(-1))
+    if len(a) < 2:
+        return a
+    keep = np.empty(len(a), dtype=bool)
+    keep[0] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    return a[keep]
+
+
+def first_occurrences(values: Ints) -> Ints:
+    """Indices of the first occurrence of each distinct value, in index order."""
+    if len(values) == 0:
+        return np.zeros(0, dtype=np.int64)
+    order = np.argsort(values, kind="stable")
+    s = values[order]
+    start = np.empty(len(s), dtype=bool)
+    start[0] = True
+    np.not_equal(s[1:], s[:-1], out=start[1:])
+    return np.sort(order[start])
+
+
+def tally(keys: Ints) -> tuple[Ints, Ints]:
+    """Sorted distinct keys and how often each occurs."""
+    s = np.sort(keys)
+    if len(s) == 0:
+        return s, np.zeros(0, dtype=np.int64)
+    start = np.empty(len(s), dtype=bool)
+    start[0] = True
+    np.not_equal(s[1:], s[:-1], out=start[1:])
+    at = np.flatnonzero(start)
+    return s[at], np.diff(np.append(at, len(s)))
+
+
+def count_pairs(keys: Ints, size: int) -> tuple[Ints, Ints]:
+    """:func:`tally` of keys below ``size``: by one ``bincount`` when the key
+    space is small (the usual case: few components times few groups), by a
+    sort otherwise."""
+    if size <= 1 << 22:
+        counts = np.bincount(keys, minlength=size)
+        present = np.flatnonzero(counts)
+        return present, counts[present]
+    return tally(keys)
+
+
+def spans(lo: Ints, hi: Ints) -> Ints:
+    """Concatenated ``range(lo[i], hi[i])`` for every i, in order."""
+    counts = hi - lo
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    # Each output position minus the start of its block is its rank in the block.
+    shift = np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    return shift + np.arange(total, dtype=np.int64)
+
+
+def gather_ranges(offsets: Ints, rows: Ints) -> Ints:
+    """Concatenated ``range(offsets[r], offsets[r + 1])`` for the ``rows``, in row order."""
+    return spans(offsets[rows], offsets[rows + 1])
+
+
+def scc_labels(k: int, ls: Ints, lt: Ints, parallel: bool = True) -> tuple[Ints, int]:
+    """Non-trivial SCCs of the graph on positions 0 … k-1 with the edges
+    ``ls[i] → lt[i]`` (sorted by source): ``(labels, count)``, the label of a
+    position being its component's number, ``-1`` if its component is
+    trivial (one vertex, no self-loop).  Components are numbered in the order
+    of their smallest position, so the result does not depend on SciPy's
+    numbering.  ``parallel=False`` promises that no edge is repeated."""
+    dt = index_dtype(max(k, len(ls)) + 1)
+    if k == 0:
+        return np.zeros(0, dtype=dt), 0
+    indptr = np.zeros(k + 1, dtype=dt)
+    np.cumsum(np.bincount(ls, minlength=k), out=indptr[1:])
+    indices = lt.astype(dt, copy=parallel)
+    if parallel:
+        # SciPy's strong components never return on a CSR matrix with a
+        # repeated entry (SciPy 1.17: 0→1 twice, 1→2, 2→0 hangs), so parallel
+        # edges are merged first (this sorts each row in place).
+        merged = csr_matrix((np.ones(len(indices), dtype=np.int8), indices, indptr), shape=(k, k))
+        merged.sum_duplicates()
+        indices, indptr = merged.indices, merged.indptr
+    # The weights are never read: a zero-stride array keeps SciPy from
+    # allocating 8 bytes per edge for them.
+    weights = np.broadcast_to(np.float64(1.0), (len(indices),))
+    graph = csr_matrix((weights, indices, indptr), shape=(k, k))
+    count, lab = connected_components(graph, directed=True, connection="strong")
+    keep = np.bincount(lab, minlength=count) >= 2
+    keep[lab[ls[ls == lt]]] = True
+    # A component's first position is its smallest.
+    first = np.full(count, k, dtype=np.int64)
+    np.minimum.at(first, lab, np.arange(k, dtype=np.int64))
+    kept = np.flatnonzero(keep)
+    kept = kept[np.argsort(first[kept], kind="stable")]
+    rank = np.full(count, -1, dtype=dt)
+    rank[kept] = np.arange(len(kept), dtype=dt)
+    return rank[lab], len(kept)
+
+
+def _has_parallel_edges(n: int, tgt_o: Ints, out_off: Ints) -> bool:
+    """Whether two edges have the same source and target (``tgt_o`` in source order)."""
+    if len(tgt_o) < 2:
+        return False
+    dt = index_dtype(max(n, len(tgt_o)) + 1)
+    rows = csr_matrix(
+        (np.ones(len(tgt_o), dtype=np.int8), tgt_o.astype(dt), out_off.astype(dt)), shape=(n, n)
+    )
+    rows.sum_duplicates()
+    return bool(rows.nnz != len(tgt_o))
 
 
 class Graph:
-    """An edge-id-preserving adjacency structure with reusable scratch space.
+    """A game graph as CSR arrays, edge ids preserved.
 
-    ``out[v]`` lists the ids of the edges leaving ``v`` in id order.  The
-    scratch lists (``_index``, ``_low``, ``_member``) are allocated once and
-    restored after every call, so that the thousands of small SCC calls of a
-    refinement do not each pay O(n) for fresh arrays.
+    ``src``/``tgt`` are indexed by edge id.  The out-CSR lists each vertex's
+    edges in id order (``out_edges(v)``); when the file already groups its
+    edges by source (every binary file does) the CSR is the edge columns
+    themselves and costs nothing.  The in-CSR is built on first use only.
     """
 
-    def __init__(
-        self, n: int, source: Sequence[int], target: Sequence[int], priority: Sequence[int]
-    ) -> None:
-        self.n = n
-        self.m = len(source)
-        self.src: list[int] = list(source)
-        self.tgt: list[int] = list(target)
-        self.prio: list[int] = list(priority)
-        self._src_np = np.asarray(self.src, dtype=np.int64).reshape(-1)
-        self._tgt_np = np.asarray(self.tgt, dtype=np.int64).reshape(-1)
-        # Edge ids grouped by source (resp. target), id order kept within a group.
-        by_src = np.argsort(self._src_np, kind="stable")
-        by_tgt = np.argsort(self._tgt_np, kind="stable")
-        self._off_np = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(self._src_np, minlength=n), out=self._off_np[1:])
-        in_off = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(self._tgt_np, minlength=n), out=in_off[1:])
-        self._out_np = by_src
-        o, io = self._off_np.tolist(), in_off.tolist()
-        bs, bt = by_src.tolist(), by_tgt.tolist()
-        self.out: list[list[int]] = [bs[o[v] : o[v + 1]] for v in range(n)]
-        self.inc: list[list[int]] = [bt[io[v] : io[v + 1]] for v in range(n)]
-        self._index = [0] * n
-        self._low = [0] * n
-        self._member = bytearray(n)
-        self._pos = np.full(n, -1, dtype=np.int64)
-        self.use_scipy = _connected_components is not None
+    def __init__(self, n: int, source: Any, target: Any, priority: Any) -> None:
+        src = np.asarray(source).reshape(-1)
+        m = len(src)
+        dt = index_dtype(max(n, m) + 1)
+        self.n, self.m = n, m
+        self.src: Ints = np.ascontiguousarray(src, dtype=dt)
+        self.tgt: Ints = np.ascontiguousarray(np.asarray(target).reshape(-1), dtype=dt)
+        self.prio: Ints = np.ascontiguousarray(np.asarray(priority).reshape(-1), dtype=np.int64)
+        grouped = m < 2 or bool(np.all(self.src[1:] >= self.src[:-1]))
+        # out_order[p] = id of the p-th edge in source order (None: the identity).
+        self.out_order: Ints | None = (
+            None if grouped else np.argsort(self.src, kind="stable").astype(dt)
+        )
+        self.out_off = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(self.src, minlength=n), out=self.out_off[1:])
+        self.tgt_o: Ints = self.tgt if self.out_order is None else self.tgt[self.out_order]
+        self.src_o: Ints = self.src if self.out_order is None else self.src[self.out_order]
+        #: Whether some edge repeats another's source and target (SCC inputs then need merging).
+        self.parallel = _has_parallel_edges(n, self.tgt_o, self.out_off)
+        self._in_off: Ints | None = None
+        self._in_edges: Ints | None = None
+        # Scratch, restored after each use: position of a vertex in a member list.
+        self._pos = np.full(n, -1, dtype=dt)
+
+    # -- adjacency -------------------------------------------------------------------------
+
+    def edge_ids(self, positions: Ints) -> Ints:
+        """Edge ids of positions in the out-CSR."""
+        return positions if self.out_order is None else self.out_order[positions]
+
+    def out_edges(self, v: int) -> Ints:
+        """Ids of the edges leaving ``v``, in id order."""
+        lo, hi = int(self.out_off[v]), int(self.out_off[v + 1])
+        if self.out_order is None:
+            return np.arange(lo, hi, dtype=np.int64)
+        return self.out_order[lo:hi]
+
+    def out_degree(self, edge_ok: Bools | None = None) -> Ints:
+        """Per vertex, the number of out-edges (those with ``edge_ok``, if given)."""
+        if edge_ok is None:
+            return np.diff(self.out_off)
+        return np.bincount(self.src[edge_ok], minlength=self.n)
+
+    def _in_csr(self) -> tuple[Ints, Ints]:
+        if self._in_off is None or self._in_edges is None:
+            # Any order within a target will do (reachability only); the
+            # unstable sort is twice as fast as the stable one.
+            self._in_edges = np.argsort(self.tgt).astype(self.src.dtype)
+            off = np.zeros(self.n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(self.tgt, minlength=self.n), out=off[1:])
+            self._in_off = off
+        return self._in_off, self._in_edges
 
     # -- strongly connected components ---------------------------------------------------
 
     def sccs(
-        self,
-        members: Iterable[int],
-        edge_ok: bytearray,
-        roots: Iterable[int] | None = None,
-    ) -> list[list[int]]:
-        """Non-trivial SCCs of the subgraph induced by ``members`` and ``edge_ok``.
+        self, members: Ints, edge_ok: Bools | None = None, within: Ints | None = None
+    ) -> tuple[Ints, int]:
+        """Non-trivial SCCs of a subgraph, as labels aligned with ``members``.
 
-        With ``roots``, only the components that contain a root are returned.
-        Each component is sorted and components are ordered by their smallest
-        vertex, so the result does not depend on the algorithm used: Tarjan's
-        (below) or, for large subgraphs when SciPy is installed, SciPy's
-        ``connected_components(connection="strong")`` (Pearce's variant of
-        Tarjan's algorithm, in C).  Both are cross-checked in the tests.
+        The subgraph has the vertices ``members`` (sorted, distinct) and the
+        edges between them with ``edge_ok`` (all edges if None); with
+        ``within`` (labels aligned with ``members``) only the edges whose two
+        ends have the same label.  Returns ``(labels, count)``: the label of
+        each member is its component's number, ``-1`` if its component is
+        trivial (a single vertex without a self-loop); components are
+        numbered in the order of their smallest vertex, so the result does
+        not depend on SciPy's numbering.
         """
-        mlist = list(members)
-        if self.use_scipy and len(mlist) >= SCIPY_MIN_VERTICES:
-            comps = self._sccs_scipy(mlist, edge_ok)
-        else:
-            comps = self._sccs_tarjan(mlist, edge_ok, roots)
-        if roots is not None:
-            wanted = set(roots)
-            comps = [c for c in comps if not wanted.isdisjoint(c)]
-        for c in comps:
-            c.sort()
-        comps.sort(key=lambda c: c[0])
-        return comps
+        if len(members) == 0:
+            return np.zeros(0, dtype=self.src.dtype), 0
+        # Members are sorted, so positions order like vertices.
+        ls, lt = self.subgraph_edges(members, edge_ok, within)
+        return scc_labels(len(members), ls, lt, self.parallel)
 
-    def _sccs_scipy(self, mlist: list[int], edge_ok: bytearray) -> list[list[int]]:
-        assert _connected_components is not None
-        mem = np.asarray(mlist, dtype=np.int64)
-        k = len(mem)
+    def subgraph_edges(
+        self, members: Ints, edge_ok: Bools | None = None, within: Ints | None = None
+    ) -> tuple[Ints, Ints]:
+        """Source and target positions in ``members`` of the edges of the
+        subgraph of :meth:`sccs`, sorted by source."""
+        k, n = len(members), self.n
         pos = self._pos
-        pos[mem] = np.arange(k)
+        if k * _GATHER_FRACTION < n:
+            # A small subgraph: read its members' CSR rows only.
+            pos[members] = np.arange(k, dtype=pos.dtype)
+            try:
+                p = gather_ranges(self.out_off, members)
+                lt = pos[self.tgt_o[p]]
+                inside = lt >= 0
+                p, lt = p[inside], lt[inside]
+                ls = pos[self.src_o[p]]
+            finally:
+                pos[members] = -1
+            if edge_ok is not None:
+                ok = edge_ok[self.edge_ids(p)]
+                ls, lt = ls[ok], lt[ok]
+            if within is not None:
+                ok = within[ls] == within[lt]
+                ls, lt = ls[ok], lt[ok]
+            return ls, lt
+        # A large one: one pass over the edge columns, with a key per vertex
+        # (-1 outside the members, else the ``within`` label).
+        sel: Bools | None = None
+        if k < n or within is not None:
+            key = np.full(n, -1, dtype=pos.dtype)
+            key[members] = 0 if within is None else within
+            ks = key[self.src_o]
+            sel = ks >= 0
+            sel &= ks == key[self.tgt_o]
+            del ks, key
+        if edge_ok is not None:
+            ok_o = edge_ok if self.out_order is None else edge_ok[self.out_order]
+            sel = ok_o.copy() if sel is None else (sel & ok_o)
+        s = self.src_o if sel is None else self.src_o[sel]
+        t = self.tgt_o if sel is None else self.tgt_o[sel]
+        if k == n:  # the members are all vertices: positions are vertices
+            return s, t
+        pos[members] = np.arange(k, dtype=pos.dtype)
         try:
-            starts = self._off_np[mem]
-            counts = self._off_np[mem + 1] - starts
-            total = int(counts.sum())
-            before = np.cumsum(counts) - counts
-            edges = self._out_np[np.repeat(starts - before, counts) + np.arange(total)]
-            ok = np.frombuffer(edge_ok, dtype=np.uint8)
-            edges = edges[ok[edges] != 0]
-            t = pos[self._tgt_np[edges]]
-            inside = t >= 0
-            t = t[inside]
-            s = pos[self._src_np[edges[inside]]]
+            return pos[s], pos[t]
         finally:
-            pos[mem] = -1
-        graph = _csr_matrix((np.ones(len(s), dtype=np.int32), (s, t)), shape=(k, k))
-        ncomp, labels = _connected_components(graph, directed=True, connection="strong")
-        keep = np.bincount(labels, minlength=ncomp) >= 2
-        keep[labels[s[s == t]]] = True
-        chosen = keep[labels]
-        verts, labs = mem[chosen], labels[chosen]
-        order = np.lexsort((verts, labs))
-        verts, labs = verts[order], labs[order]
-        cuts = np.flatnonzero(np.diff(labs)) + 1
-        return [part.tolist() for part in np.split(verts, cuts)] if len(verts) else []
-
-    def _sccs_tarjan(
-        self, mlist: list[int], edge_ok: bytearray, roots: Iterable[int] | None
-    ) -> list[list[int]]:
-        """Tarjan's algorithm (Tarjan 1972, doi:10.1137/0201010) with an
-        explicit stack of (vertex, next out-edge position) frames; with
-        ``roots`` only the part reachable from them is explored."""
-        member = self._member
-        for v in mlist:
-            member[v] = 1
-        index, low = self._index, self._low
-        out, tgt = self.out, self.tgt
-        visited: list[int] = []
-        stack: list[int] = []
-        found: list[list[int]] = []
-        counter = 1
-        # index[v]: 0 = unvisited, > 0 = DFS number while v is on the Tarjan
-        # stack, -1 once v's component is closed (so it no longer lowers links).
-        for r in mlist if roots is None else roots:
-            if not member[r] or index[r] != 0:
-                continue
-            index[r] = low[r] = counter
-            counter += 1
-            visited.append(r)
-            stack.append(r)
-            frames: list[tuple[int, int]] = [(r, 0)]
-            while frames:
-                v, i = frames[-1]
-                edges = out[v]
-                descended = False
-                while i < len(edges):
-                    e = edges[i]
-                    i += 1
-                    if not edge_ok[e]:
-                        continue
-                    w = tgt[e]
-                    if not member[w]:
-                        continue
-                    iw = index[w]
-                    if iw == 0:
-                        frames[-1] = (v, i)
-                        index[w] = low[w] = counter
-                        counter += 1
-                        visited.append(w)
-                        stack.append(w)
-                        frames.append((w, 0))
-                        descended = True
-                        break
-                    if iw > 0 and iw < low[v]:
-                        low[v] = iw
-                if descended:
-                    continue
-                frames.pop()
-                if low[v] == index[v]:
-                    comp: list[int] = []
-                    while True:
-                        w = stack.pop()
-                        index[w] = -1
-                        comp.append(w)
-                        if w == v:
-                            break
-                    if len(comp) > 1 or self._has_loop(v, edge_ok):
-                        found.append(comp)
-                if frames:
-                    u = frames[-1][0]
-                    if low[v] < low[u]:
-                        low[u] = low[v]
-        for v in visited:
-            index[v] = 0
-        for v in mlist:
-            member[v] = 0
-        return found
-
-    def _has_loop(self, v: int, edge_ok: bytearray) -> bool:
-        tgt = self.tgt
-        return any(edge_ok[e] and tgt[e] == v for e in self.out[v])
+            pos[members] = -1
 
     # -- paths -----------------------------------------------------------------------------
 
     def path(
         self,
-        start: Iterable[int],
-        is_goal: Pred,
-        inside: Pred,
-        edge_ok: Pred,
+        start: Sequence[int],
+        is_goal: Bools,
+        inside: Bools,
+        edge_ok: Bools,
         *,
         nonempty: bool = False,
     ) -> list[int] | None:
         """Edge ids of a shortest path from a start vertex to a goal vertex.
 
-        Breadth-first search over the edges ``e`` with ``edge_ok(e)`` whose
-        target satisfies ``inside``.  With ``nonempty`` the path has at least
-        one edge even if a start vertex is a goal (used to close cycles).
-        Returns ``None`` when no goal is reachable.  Ties are broken by edge
-        id order, so the result is deterministic.
+        Breadth-first search over the edges ``e`` with ``edge_ok[e]`` whose
+        target is ``inside``.  With ``nonempty`` the path has at least one
+        edge even if a start vertex is a goal (used to close cycles).
+        Returns ``None`` when no goal is reachable.  The search advances a
+        whole level at a time but scans the level's edges in the order of a
+        one-vertex-at-a-time queue (vertices in discovery order, each one's
+        edges in id order), and a vertex's parent is the first edge that
+        reaches it, so the path is the one that queue would find: ties are
+        broken by edge id order and the result is deterministic.
         """
-        parent: dict[int, int] = {}
-        queue: deque[int] = deque()
-        seen: set[int] = set()
+        order: list[int] = []
         for s in start:
-            if not nonempty and is_goal(s):
+            if not nonempty and is_goal[s]:
                 return []
-            if s not in seen:
-                seen.add(s)
-                queue.append(s)
-        starts = set(seen)
-        out, tgt = self.out, self.tgt
-        while queue:
-            v = queue.popleft()
-            for e in out[v]:
-                if not edge_ok(e):
-                    continue
-                w = tgt[e]
-                if not inside(w):
-                    continue
-                if is_goal(w):
-                    edges = [e]
-                    x = v
-                    while x not in starts:
-                        pe = parent[x]
-                        edges.append(pe)
-                        x = self.src[pe]
-                    edges.reverse()
-                    return edges
-                if w not in seen:
-                    seen.add(w)
-                    parent[w] = e
-                    queue.append(w)
+            if s not in order:
+                order.append(s)
+        seen = np.zeros(self.n, dtype=bool)
+        parent = np.full(self.n, -1, dtype=np.int64)
+        frontier = np.asarray(order, dtype=np.int64)
+        seen[frontier] = True
+        while len(frontier):
+            p = gather_ranges(self.out_off, frontier)
+            owner = np.repeat(frontier, self.out_off[frontier + 1] - self.out_off[frontier])
+            e = self.edge_ids(p)
+            w = self.tgt_o[p]
+            ok = edge_ok[e] & inside[w]
+            e, w, owner = e[ok], w[ok], owner[ok]
+            hit = np.flatnonzero(is_goal[w])
+            if len(hit):
+                i = int(hit[0])
+                edges = [int(e[i])]
+                x = int(owner[i])
+                while parent[x] >= 0:
+                    pe = int(parent[x])
+                    edges.append(pe)
+                    x = int(self.src[pe])
+                edges.reverse()
+                return edges
+            new = ~seen[w]
+            w, e = w[new], e[new]
+            first = first_occurrences(w)
+            frontier = w[first].astype(np.int64)
+            parent[frontier] = e[first]
+            seen[frontier] = True
         return None
 
-    def backward_reach(self, goal: Iterable[int], edge_ok: Pred) -> bytearray:
-        """Vertices with a path (over ``edge_ok`` edges) to a ``goal`` vertex."""
-        reached = bytearray(self.n)
-        queue: deque[int] = deque()
-        for v in goal:
-            if not reached[v]:
-                reached[v] = 1
-                queue.append(v)
-        inc, src = self.inc, self.src
-        while queue:
-            w = queue.popleft()
-            for e in inc[w]:
-                u = src[e]
-                if not reached[u] and edge_ok(e):
-                    reached[u] = 1
-                    queue.append(u)
+    def backward_reach(self, goal: Bools, edge_ok: Bools | None = None) -> Bools:
+        """Vertices with a path (over ``edge_ok`` edges, all if None) to a ``goal`` vertex."""
+        reached = goal.copy()
+        if reached.all():
+            return reached
+        in_off, in_edges = self._in_csr()
+        frontier = np.flatnonzero(goal)
+        while len(frontier):
+            e = in_edges[gather_ranges(in_off, frontier)]
+            if edge_ok is not None:
+                e = e[edge_ok[e]]
+            u = self.src[e]
+            u = distinct(u[~reached[u]])
+            reached[u] = True
+            frontier = u
         return reached
 
 
-@dataclass(frozen=True)
-class ParityNode:
-    """A node of the parity tree: a non-trivial SCC and its top priority.
-
-    ``vertices`` is strongly connected in its subgraph; ``top`` is the largest
-    priority among them; ``parent`` is the index of the enclosing node (-1 for
-    a root).
-    """
-
-    vertices: tuple[int, ...]
-    top: int
-    parent: int
-
-
-def parity_tree(g: Graph, members: Iterable[int], edge_ok: bytearray) -> list[ParityNode]:
+@dataclass(frozen=True, eq=False)
+class ParityTree:
     """The laminar family of SCCs used by every cycle question of the verifier.
 
-    Roots are the non-trivial SCCs of the subgraph; the children of a node K
+    Roots are the non-trivial SCCs of a subgraph; the children of a node K
     with top priority q are the non-trivial SCCs of K minus its vertices of
-    priority q.  Every strongly connected edge set S whose largest priority is
-    exactly q lies in exactly one node with top q (S lies in some root; while
-    the node's top exceeds q, S avoids the top vertices and so lies in a
-    child).  Hence "is there a cycle with maximum priority q and property P"
-    is answered by looking inside the nodes with top q only, which is the
+    priority q.  Nodes are numbered breadth first: by depth, then by the
+    number of their parent, then by their smallest vertex.
+
+    ``top[i]``, ``parent[i]`` (-1 for a root) and ``depth[i]`` describe node
+    ``i``; ``levels[d]`` is ``(vertices, nodes)``: the vertices lying in a
+    node of depth ``d`` (sorted) and that node for each; ``deepest[v]`` is
+    the deepest node containing ``v`` (-1 if none).
+    """
+
+    top: Ints
+    parent: Ints
+    depth: Ints
+    levels: tuple[tuple[Ints, Ints], ...]
+    deepest: Ints
+
+    def __len__(self) -> int:
+        return len(self.top)
+
+    def vertices(self, i: int) -> Ints:
+        """The vertices of node ``i``, sorted."""
+        verts, nodes = self.levels[int(self.depth[i])]
+        return verts[nodes == i]
+
+    def members(self, i: int, n: int) -> Bools:
+        """Node ``i`` as a vertex mask."""
+        mask = np.zeros(n, dtype=bool)
+        mask[self.vertices(i)] = True
+        return mask
+
+    def nearest(self, keep: Bools) -> Ints:
+        """Per node, its nearest ancestor-or-self ``j`` with ``keep[j]`` (-1 if none).
+        Parents are numbered before their children, so one pass suffices."""
+        out = np.where(keep, np.arange(len(self.top)), -1)
+        for d in range(1, len(self.levels)):
+            at = np.flatnonzero(self.depth == d)
+            open_ = at[out[at] < 0]
+            out[open_] = out[self.parent[open_]]
+        return out
+
+    def touching(self, vertices: Ints) -> Bools:
+        """Per node, whether it contains one of ``vertices``."""
+        hit = np.zeros(len(self.top), dtype=bool)
+        cur = distinct(self.deepest[vertices])
+        cur = cur[cur >= 0]
+        while len(cur):
+            cur = cur[~hit[cur]]
+            hit[cur] = True
+            cur = distinct(self.parent[cur])
+            cur = cur[cur >= 0]
+        return hit
+
+    def restricted(self, keep: Bools) -> ParityTree:
+        """The tree of a subset of the vertices that every node lies inside
+        or outside of (``keep`` over vertices); node numbers are kept."""
+        levels = []
+        for verts, nodes in self.levels:
+            inside = keep[verts]
+            levels.append((verts[inside], nodes[inside]))
+        deepest = np.where(keep, self.deepest, -1)
+        return ParityTree(self.top, self.parent, self.depth, tuple(levels), deepest)
+
+    def count_inside(self, keep: Bools) -> int:
+        """How many nodes lie inside ``keep``."""
+        return int(sum(len(distinct(nodes[keep[verts]])) for verts, nodes in self.levels))
+
+
+def parity_tree(g: Graph, members: Ints, edge_ok: Bools | None) -> ParityTree:
+    """The parity tree of the subgraph (``members``, ``edge_ok``).
+
+    Every strongly connected edge set S whose largest priority is exactly q
+    lies in exactly one node with top q (S lies in some root; while the
+    node's top exceeds q, S avoids the top vertices and so lies in a child).
+    Hence "is there a cycle with maximum priority q and property P" is
+    answered by looking inside the nodes with top q only, which is the
     classical SCC-based parity emptiness check (e.g. King, Kupferman and
-    Vardi 2001, doi:10.1007/3-540-44802-0_3) and costs O(d·(n+m)) for d
-    priorities.  Nodes are listed parents before children.
+    Vardi 2001, doi:10.1007/3-540-44802-0_3).  The tree is built one depth at
+    a time: one SCC pass splits every node of a depth at once (edges between
+    different nodes are dropped), so the cost is O(h·(n+m)) for a tree of
+    height h ≤ d, the number of priorities.
     """
     prio = g.prio
-    nodes: list[ParityNode] = []
-    work: deque[tuple[list[int], int]] = deque((c, -1) for c in g.sccs(members, edge_ok))
-    while work:
-        comp, parent = work.popleft()
-        top = max(prio[v] for v in comp)
-        me = len(nodes)
-        nodes.append(ParityNode(tuple(comp), top, parent))
-        rest = [v for v in comp if prio[v] != top]
-        if rest:
-            work.extend((c, me) for c in g.sccs(rest, edge_ok))
-    return nodes
+    tops: list[Ints] = []
+    parents: list[Ints] = []
+    depths: list[Ints] = []
+    levels: list[tuple[Ints, Ints]] = []
+    deepest = np.full(g.n, -1, dtype=g.src.dtype)
+    members = np.asarray(members, dtype=np.int64)
+    labels, count = g.sccs(members, edge_ok)
+    parent_of = np.full(count, -1, dtype=np.int64)
+    base = 0
+    depth = 0
+    while count:
+        inside = labels >= 0
+        verts, lab = members[inside], labels[inside].astype(np.int64)
+        top = np.full(count, -1, dtype=np.int64)
+        np.maximum.at(top, lab, prio[verts])
+        nodes = lab + base
+        levels.append((verts, nodes))
+        deepest[verts] = nodes
+        tops.append(top)
+        parents.append(parent_of)
+        depths.append(np.full(count, depth, dtype=np.int64))
+        rest = prio[verts] != top[lab]
+        members, within = verts[rest], lab[rest]
+        labels, new_count = g.sccs(members, edge_ok, within)
+        # Breadth-first numbering: children by their parent's number, then
+        # by smallest vertex (the order sccs already gives).
+        first = np.full(new_count, len(members), dtype=np.int64)
+        np.minimum.at(first, labels[labels >= 0], np.flatnonzero(labels >= 0))
+        child_parent = within[first] if new_count else np.zeros(0, dtype=np.int64)
+        order = np.argsort(child_parent, kind="stable")
+        rank = np.empty(new_count, dtype=np.int64)
+        rank[order] = np.arange(new_count)
+        if new_count:
+            labels = np.where(labels >= 0, rank[np.maximum(labels, 0)], -1)
+        parent_of = child_parent[order] + base
+        base += count
+        count = new_count
+        depth += 1
+    def cat(parts: list[Ints]) -> Ints:
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+
+    return ParityTree(cat(tops), cat(parents), cat(depths), tuple(levels), deepest)

@@ -20,30 +20,63 @@ import numpy.typing as npt
 
 from hrli.errors import HrliError, TemplateFileError, byte_position, parse_json
 from hrli.fileio import is_array_file, read_array_file, read_regular
+from hrli.solver.verify_graph import distinct
 
 __all__ = ["LiveGroupSpec", "TemplateSpec", "VerifierInput", "load_templates", "parse_templates"]
 
-IntArray = npt.NDArray[np.int64]
+IntArray = npt.NDArray[np.signedinteger[Any]]
 
 FORMAT = "hrli-templates"
 VERSIONS = (1,)
 
 
-@dataclass(frozen=True)
+def edge_array(edges: Any) -> IntArray:
+    """Edge ids as a flat int64 array (no copy when they already are one)."""
+    return np.asarray(edges, dtype=np.int64).reshape(-1)
+
+
+@dataclass(frozen=True, eq=False)
 class LiveGroupSpec:
-    """A conditional live group: ``condition`` indexes ``VerifierInput.conditions``."""
+    """A conditional live group: ``condition`` indexes ``VerifierInput.conditions``;
+    ``edges`` are sorted, distinct edge ids (any sequence is turned into an array)."""
 
     condition: int
-    edges: tuple[int, ...]
+    edges: IntArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "edges", edge_array(self.edges))
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, LiveGroupSpec)
+            and self.condition == other.condition
+            and np.array_equal(self.edges, other.edges)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TemplateSpec:
-    """One template as stored in the file: edge ids and live groups."""
+    """One template as stored in the file: edge ids (sorted, distinct arrays) and live groups."""
 
-    unsafe: tuple[int, ...] = ()
-    co_live: tuple[int, ...] = ()
+    unsafe: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    co_live: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     live_groups: tuple[LiveGroupSpec, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "unsafe", edge_array(self.unsafe))
+        object.__setattr__(self, "co_live", edge_array(self.co_live))
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, TemplateSpec)
+            and np.array_equal(self.unsafe, other.unsafe)
+            and np.array_equal(self.co_live, other.co_live)
+            and self.live_groups == other.live_groups
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,7 +192,7 @@ class _Reader:
             )
         return value
 
-    def edge_ids(self, value: Any, where: str, m: int) -> tuple[int, ...]:
+    def edge_ids(self, value: Any, where: str, m: int) -> IntArray:
         arr = self.int_list(value, where)
         bad = np.flatnonzero((arr < 0) | (arr >= m))
         if len(bad):
@@ -167,7 +200,7 @@ class _Reader:
             raise self.fail(
                 f"{where}[{i}]", f"edge id {int(arr[i])} out of range (the file has {m} edges)"
             )
-        return tuple(sorted(set(arr.tolist())))
+        return distinct(arr)
 
 
 def _join(where: str, key: str) -> str:
@@ -280,7 +313,7 @@ def parse_templates(doc: Any, path: str = "<templates>") -> VerifierInput:
     for key in ("zero_sum", "robot"):
         if regions.get(key) is not None:
             where = f"winning_regions.{key}"
-            zero_sum = np.unique(positions(r.int_list(regions[key], where), where))
+            zero_sum = distinct(positions(r.int_list(regions[key], where), where))
             break
     objective = doc.get("objective", "robot")
     if objective not in ("robot", "human"):
@@ -290,7 +323,7 @@ def parse_templates(doc: Any, path: str = "<templates>") -> VerifierInput:
     if not isinstance(raw_conditions, list):
         raise r.fail("condition_sets", f"expected a list of lists, found {_kind(raw_conditions)}")
     conditions = tuple(
-        np.unique(positions(r.int_list(c, f"condition_sets[{k}]"), f"condition_sets[{k}]"))
+        distinct(positions(r.int_list(c, f"condition_sets[{k}]"), f"condition_sets[{k}]"))
         for k, c in enumerate(raw_conditions)
     )
 
@@ -339,7 +372,7 @@ def parse_templates(doc: Any, path: str = "<templates>") -> VerifierInput:
         source=source,
         target=target,
         initial=initial,
-        cooperative=np.unique(coop),
+        cooperative=distinct(coop),
         robot=pair["robot"],
         human=pair["human"],
         conditions=conditions,
@@ -401,12 +434,18 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
     if header.get("version") not in VERSIONS or header.get("encoding") != "arrays-1":
         raise r.fail("version", "unsupported version or binary encoding")
 
-    def column(name: str, length: int | None = None) -> IntArray:
+    def column(name: str, length: int | None = None, narrow: bool = False) -> IntArray:
         a = arrays.get(name)
         if a is None:
             raise r.fail(name, "missing array")
         if a.dtype.kind not in "ui" or (length is not None and len(a) != length):
             raise r.fail(name, f"expected {length} integers, found {len(a)} of {a.dtype}")
+        # Per-edge columns stay 4 bytes wide when their values allow it (27 M
+        # edges: 109 MB instead of 218 MB); range checks follow.
+        if narrow and a.dtype.itemsize <= 4 and (a.dtype.kind == "i" or a.dtype.itemsize < 4):
+            return np.asarray(a).astype(np.int32)
+        if narrow and a.dtype == np.uint32 and (len(a) == 0 or int(a.max()) < 2**31):
+            return np.asarray(a).astype(np.int32)
         return np.asarray(a).astype(np.int64)
 
     def in_range(name: str, a: IntArray, limit: int) -> IntArray:
@@ -429,13 +468,13 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
     priority = column("vertices.priority", n)
     offsets = column("edges.offsets", n + 1)
     degree = np.diff(offsets)
-    target = column("edges.target")
+    target = column("edges.target", narrow=True)
     m = len(target)
     if int(offsets[0]) != 0 or int(offsets[-1]) != m or bool(np.any(degree < 0)):
         raise r.fail("edges.offsets", "must rise from 0 to the number of edges")
     in_range("edges.target", target, n)
-    source = np.repeat(np.arange(n, dtype=np.int64), degree)
-    if len(np.unique(ids)) != n:
+    source = np.repeat(np.arange(n, dtype=target.dtype), degree)
+    if len(distinct(ids)) != n:
         raise r.fail("vertices.id", "duplicate vertex ids")
     initial_id = header.get("initial_vertex")
     hits: Any = np.flatnonzero(ids == initial_id) if type(initial_id) is int else []
@@ -445,7 +484,7 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
     c_vert = in_range("condition_sets.vertices", column("condition_sets.vertices"), n)
     if int(c_off[0]) != 0 or int(c_off[-1]) != len(c_vert) or bool(np.any(np.diff(c_off) < 0)):
         raise r.fail("condition_sets.offsets", "must rise from 0 to the number of members")
-    conditions = tuple(np.unique(c_vert[c_off[k] : c_off[k + 1]]) for k in range(len(c_off) - 1))
+    conditions = tuple(distinct(c_vert[c_off[k] : c_off[k + 1]]) for k in range(len(c_off) - 1))
     pair = {}
     for who in ("robot", "human"):
         key = f"templates.{who}"
@@ -456,11 +495,10 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
         if int(g_off[0]) != 0 or int(g_off[-1]) != len(g_edges) or bool(np.any(np.diff(g_off) < 0)):
             raise r.fail(f"{key}.live_groups.offsets", "must rise from 0 to the number of edges")
         groups = tuple(
-            LiveGroupSpec(int(cond[i]), tuple(np.unique(g_edges[g_off[i] : g_off[i + 1]]).tolist()))
+            LiveGroupSpec(int(cond[i]), distinct(g_edges[g_off[i] : g_off[i + 1]]))
             for i in range(len(cond))
         )
-        pair[who] = TemplateSpec(tuple(mask(f"{key}.unsafe", m).tolist()),
-                                 tuple(mask(f"{key}.co_live", m).tolist()), groups)
+        pair[who] = TemplateSpec(mask(f"{key}.unsafe", m), mask(f"{key}.co_live", m), groups)
     objective = header.get("objective", "robot")
     if objective not in ("robot", "human"):
         raise r.fail("objective", f"expected 'robot' or 'human', found {objective!r}")

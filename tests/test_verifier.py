@@ -728,9 +728,12 @@ def test_cosmo_corpus_output_verifies() -> None:
 # -- the verifier's own SCC routine ----------------------------------------------------------------
 
 
-def test_scc_paths_agree_with_networkx() -> None:
-    """Tarjan (pure Python) and the SciPy path against networkx, on random subgraphs."""
+def test_scc_routine_agrees_with_networkx() -> None:
+    """The verifier's SCCs (SciPy on CSR arrays, parallel edges, subsets, edge masks and
+    ``within`` labels) against networkx, on random subgraphs."""
     nx = pytest.importorskip("networkx")
+    import numpy as np
+
     from hrli.solver import verify_graph
 
     for seed in range(60):
@@ -739,39 +742,37 @@ def test_scc_paths_agree_with_networkx() -> None:
         m = rnd.randint(0, 3 * n)
         src = [rnd.randrange(n) for _ in range(m)]
         tgt = [rnd.randrange(n) for _ in range(m)]
+        if m and seed % 3 == 0:  # repeated edges
+            src += src[: m // 4]
+            tgt += tgt[: m // 4]
+            m = len(src)
         g = verify_graph.Graph(n, src, tgt, [0] * n)
-        ok = bytearray(1 if rnd.random() < 0.8 else 0 for _ in range(m))
+        ok = np.array([rnd.random() < 0.8 for _ in range(m)], dtype=bool)
         members = sorted(rnd.sample(range(n), rnd.randint(1, n)))
-        inside = set(members)
+        part = {v: rnd.randrange(2) if seed % 2 else 0 for v in members}
         ref = nx.MultiDiGraph()
         ref.add_nodes_from(members)
         ref.add_edges_from(
-            (src[e], tgt[e]) for e in range(m) if ok[e] and src[e] in inside and tgt[e] in inside
+            (src[e], tgt[e])
+            for e in range(m)
+            if ok[e] and src[e] in part and tgt[e] in part and part[src[e]] == part[tgt[e]]
         )
         want = sorted(
             sorted(c)
             for c in nx.strongly_connected_components(ref)
             if len(c) > 1 or ref.has_edge(next(iter(c)), next(iter(c)))
         )
-        roots = rnd.sample(members, min(3, len(members)))
-        want_rooted = [c for c in want if set(c) & set(roots)]
-        assert g._sccs_tarjan(list(members), ok, None) is not None
-        g.use_scipy = False
-        assert g.sccs(members, ok) == want, seed
-        assert g.sccs(members, ok, roots=roots) == want_rooted, seed
-        if verify_graph._connected_components is not None:
-            g.use_scipy = True
-            assert sorted(g._sccs_scipy(list(members), ok)) == want, seed
-            assert (
-                g.sccs(members, ok, roots=roots) == want_rooted
-                or len(members) < verify_graph.SCIPY_MIN_VERTICES
-            )
+        within = np.array([part[v] for v in members])
+        labels, count = g.sccs(np.array(members), ok, within if seed % 2 else None)
+        got = [sorted(np.array(members)[labels == c].tolist()) for c in range(count)]
+        assert got == want, seed  # numbered by smallest vertex, like ``want``
 
 
-def test_corpus_reports_do_not_depend_on_the_scc_path(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The grid_8x8 game with CoSMo's templates, verified with and without SciPy, and with
-    one human live group dropped: identical verdicts and counterexamples."""
-    from hrli.solver import verify_graph
+def test_corpus_reports_agree_with_the_per_vertex_reference() -> None:
+    """The grid_8x8 game with CoSMo's templates, and with one human live group dropped:
+    the same report as the per-vertex implementation the verifier replaced
+    (``tests/verifier_reference.py``), counterexamples of region and (i) included."""
+    import verifier_reference as reference
 
     pg, txt = GAMES / "grid_8x8.pg", GAMES / "grid_8x8.cosmo.txt"
     owner, prio, edges = read_pg(pg)
@@ -780,20 +781,15 @@ def test_corpus_reports_do_not_depend_on_the_scc_path(monkeypatch: pytest.Monkey
     doc["templates"] = tpl
     mutant = json.loads(json.dumps(doc))
     del mutant["templates"]["human"]["live_groups"][0]
-    results = []
-    for fast in (True, False):
-        monkeypatch.setattr(
-            verify_graph,
-            "_connected_components",
-            verify_graph._connected_components if fast else None,
-        )
-        out = []
-        for d in (doc, mutant):
-            report = run(d)
-            out.append([(c.name, c.passed, c.counterexample) for c in report.checks])
-        results.append(out)
-    assert results[0] == results[1]
-    assert all(passed for _, passed, _ in results[0][0])
+    for d in (doc, mutant):
+        data = parse_templates(d, "grid.json")
+        new, old = verify(data), reference.verify(data)
+        assert [(c.name, c.passed, c.message, c.details) for c in new.checks] == [
+            (c.name, c.passed, c.message, c.details) for c in old.checks
+        ]
+        for a, b in zip(new.checks, old.checks, strict=True):
+            assert (a.counterexample is None) == (b.counterexample is None)
+    assert run(doc).ok and not run(mutant).check("compliant-wins").passed
 
 
 # -- hrli's own solver output: correct, and mutants are rejected exactly when Spot says so --------
