@@ -1035,30 +1035,32 @@ class _StreettRefinement:
             cond = v.conditions[g.cond]
             scratch[cond] = True
             src_v.append(g.sources)
-            src_g.append(np.full(len(g.sources), j, dtype=np.int64))
+            src_g.append(np.full(len(g.sources), j, dtype=np.int32))
             src_c.append(scratch[g.sources])
             scratch[cond] = False
         def cat(parts: list[Any], dt: Any) -> Any:
             return np.concatenate(parts).astype(dt) if parts else np.zeros(0, dtype=dt)
 
-        self.src_v = cat(src_v, np.int64)
-        self.src_g = cat(src_g, np.int64)
+        # 4-byte incidence arrays: vertex and edge ids fit the graph's index type.
+        dt = v.src.dtype
+        self.src_v = cat(src_v, dt)
+        self.src_g = cat(src_g, np.int32)
         self.src_c = cat(src_c, bool)
-        self.cond_v = cat([v.conditions[k] for k in used], np.int64)
-        self.cond_k = cat([np.full(len(v.conditions[k]), i, dtype=np.int64)
-                           for i, k in enumerate(used)], np.int64)
-        h_e = cat([g.edges for g in groups], np.int64)
-        h_g = cat([np.full(len(g.edges), j, dtype=np.int64) for j, g in enumerate(groups)],
-                  np.int64)
+        self.cond_v = cat([v.conditions[k] for k in used], dt)
+        self.cond_k = cat([np.full(len(v.conditions[k]), i, dtype=np.int32)
+                           for i, k in enumerate(used)], np.int32)
+        h_e = cat([g.edges for g in groups], dt)
+        h_g = cat([np.full(len(g.edges), j, dtype=np.int32) for j, g in enumerate(groups)],
+                  np.int32)
         keep = ok[h_e]  # an edge outside ``ok`` is never inside a component
         self.h_e, self.h_g = h_e[keep], h_g[keep]
-        self._pos = np.full(v.n, -1, dtype=np.int64)
+        self._pos = np.full(v.n, -1, dtype=dt)
 
     def _family(self, members: Ints, comp: Ints, q: Ints, origin: Ints, commits: Ints) -> _Family:
         v = self.v
         ls, lt = v.g.subgraph_edges(members, self.ok, comp)
         pos = self._pos
-        pos[members] = np.arange(len(members))
+        pos[members] = np.arange(len(members), dtype=pos.dtype)
         try:
             sl = pos[self.src_v]
             si = sl >= 0
@@ -1076,7 +1078,7 @@ class _StreettRefinement:
         """The first fair component (vertices) of the odd nodes given by
         ``vertices``/``nodes`` (one depth of the tree), or None."""
         order = distinct(nodes)
-        comp = np.searchsorted(order, nodes).astype(np.int64)
+        comp = np.searchsorted(order, nodes).astype(self._pos.dtype)
         start = self._family(
             vertices, comp, tops[order], order, np.zeros(0, dtype=np.int64)
         )
@@ -1125,16 +1127,16 @@ class _StreettRefinement:
             # Per (component, group): sources present, sources in the condition, H edges inside.
             sc = comp[f.src_v]
             si = sc >= 0
-            s_key = sc[si] * G + f.src_g[si]
+            s_key = sc[si].astype(np.int64) * G + f.src_g[si]
             size_g, size_k = ncomp * G, ncomp * K
             src_tab = count_pairs(s_key, size_g)
             srcc_tab = count_pairs(s_key[f.src_c[si]], size_g)
             hc = comp[f.h_s]
             hi = (hc >= 0) & (hc == comp[f.h_t])
-            h_tab = count_pairs(hc[hi] * G + f.h_g[hi], size_g)
+            h_tab = count_pairs(hc[hi].astype(np.int64) * G + f.h_g[hi], size_g)
             cc = comp[f.cond_v]
             ci = cc >= 0
-            c_key = cc[ci] * K + f.cond_k[ci]
+            c_key = cc[ci].astype(np.int64) * K + f.cond_k[ci]
             cond_tab = count_pairs(c_key, size_k)
             qcond_tab = count_pairs(c_key[is_q[f.cond_v[ci]]], size_k)
             pairs, n_src = src_tab
@@ -1183,7 +1185,10 @@ class _StreettRefinement:
         """Re-split the kept members into SCCs; components inherit q, origin, commits."""
         K = self.K
         comp = np.where(keep, f.comp, -1)
-        edge = (comp[f.ls] >= 0) & (comp[f.ls] == comp[f.lt])
+        at = comp[f.ls]
+        edge = at >= 0
+        edge &= at == comp[f.lt]
+        del at
         f.ls, f.lt = f.ls[edge], f.lt[edge]
         labels, count = scc_labels(len(comp), f.ls, f.lt, self.v.g.parallel)
         parent = np.zeros(count, dtype=np.int64)
@@ -1199,7 +1204,7 @@ class _StreettRefinement:
         else:
             f.commits = commits
         f.q, f.origin = f.q[parent], f.origin[parent]
-        f.comp = labels.astype(np.int64)
+        f.comp = labels
 
     def _branch(
         self, f: _Family, undecided: Bools, sc: Ints, sj: Ints, work: list[_Family]
@@ -1228,7 +1233,7 @@ class _StreettRefinement:
         # (B): drop the sources of the violated groups with condition k0.
         same = self.group_k[sj] == k0[sc]
         b_keys = distinct(sc[same] * self.G + sj[same])
-        s_key = comp[f.src_v] * self.G + f.src_g
+        s_key = comp[f.src_v].astype(np.int64) * self.G + f.src_g
         ok_src = (comp[f.src_v] >= 0) & _member(b_keys, s_key)
         drop_b = np.zeros(len(comp), dtype=bool)
         drop_b[f.src_v[ok_src]] = True

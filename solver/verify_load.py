@@ -508,7 +508,12 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
         atoms = header.get("atoms")
         if not isinstance(table, list) or not isinstance(atoms, list):
             raise r.fail("actions", "the `actions` and `atoms` tables must be lists")
-        codes = in_range("edges.action", column("edges.action", m), len(table))
+        # A copy in the file's own width (one byte for up to 256 actions): no
+        # view of the memory map outlives the loader, so the map is released.
+        raw_codes = arrays.get("edges.action")
+        if raw_codes is None or raw_codes.dtype.kind != "u" or len(raw_codes) != m:
+            raise r.fail("edges.action", f"expected {m} unsigned integers")
+        codes = in_range("edges.action", np.array(raw_codes), len(table))
         action = _Decoded(m, lambda e: table[int(codes[e])])
         n_states = len(arrays["states.owner"])
         if "vertices.state" in arrays:
@@ -526,6 +531,7 @@ def parse_binary(header: Any, arrays: dict[str, Any], path: str) -> VerifierInpu
         packed = arrays.get("states.atoms")
         if packed is None or packed.shape != (n_states, (len(atoms) + 7) // 8):
             raise r.fail("states.atoms", "expected one row of atom bits per state")
+        packed = np.array(packed)
 
         def atoms_of(s: int) -> tuple[str, ...]:
             bits = np.unpackbits(packed[s], bitorder="little")[: len(atoms)]
