@@ -378,7 +378,7 @@ class Instantiator:
         #: :meth:`_counting`); off, every quantifier is expanded assignment
         #: by assignment (the tests compare the two).
         self.count_thresholds = True
-        self._counted: dict[int, NLit | None] = {}
+        self._counted: dict[int, NF | None] = {}
 
     def domain_of(self, types: tuple[str, ...]) -> tuple[str, ...]:
         """The objects of any of ``types`` (``either``), sorted."""
@@ -453,29 +453,31 @@ class Instantiator:
             parts.append(g)
         return table.conj(parts) if f.universal else table.disj(parts)
 
-    def _counting(self, f: NQuant) -> NLit | None:
-        """The literal counted by ``f`` if ``f`` is a *counting quantifier*, else None.
+    def _counting(self, f: NQuant) -> NF | None:
+        """The part counted by ``f`` if ``f`` is a *counting quantifier*, else None.
 
         ``∃ x1…xk. ⋀ P(…xi…) ∧ ⋀_{i<j} xi ≠ xj`` (k ≥ 2 variables of one
         type, one literal per variable, all of one predicate and polarity
         and alike but for their variable, every pair of variables distinct)
         says "at least k objects o have P(…o…)"; its NNF dual ``∀ x1…xk.
         ⋁ ¬P(…xi…) ∨ ⋁ xi = xj`` says "fewer than k objects have P(…o…)",
-        e.g. the gridworld's "no three cells of my colour".  Grounded by
-        :meth:`FormulaTable.at_least` it takes n objects and O(n·k²) nodes,
-        where the expansion takes n^k assignments.  The literal returned is
-        the one of the first variable; its other arguments are constants or
-        variables bound outside ``f``.
+        e.g. the gridworld's "no three cells of my colour".  Each variable
+        may also have static literals alike (``(cell ?x)``), decided per
+        object.  Grounded by :meth:`FormulaTable.at_least` it takes n objects
+        and O(n·k²) nodes, where the expansion takes n^k assignments.  The
+        part returned is the first variable's (its literal, or the junction
+        of its literals); its other arguments are constants or variables
+        bound outside ``f``.
         """
         key = id(f)
         if key in self._counted:
             return self._counted[key]
-        found = _counted_literal(f)
+        found = _counted_part(f, self.static)
         self._counted[key] = found
         self._keep.append(f)
         return found
 
-    def _ground_counting(self, f: NQuant, literal: NLit, env: Mapping[str, str]) -> int:
+    def _ground_counting(self, f: NQuant, part: NF, env: Mapping[str, str]) -> int:
         """A counting quantifier (:meth:`_counting`) as a threshold over its n objects."""
         domain = self.domain_of(f.variables[0][1])
         self.budget.count(f, domain)
@@ -485,7 +487,7 @@ class Instantiator:
         for obj in domain:
             self.budget.spend()
             inner[variable] = obj
-            leaves.append(self.ground(literal, inner))
+            leaves.append(self.ground(part, inner))
         k = len(f.variables)
         if f.universal:
             return self.formulas.fewer_fail(leaves, k)
@@ -502,16 +504,17 @@ def _flat_parts(f: NF, kind: type[NAnd] | type[NOr]) -> list[NF]:
     return out
 
 
-def _counted_literal(f: NQuant) -> NLit | None:
+def _counted_part(f: NQuant, static: frozenset[str]) -> NF | None:
     """See :meth:`Instantiator._counting` (the pattern match, no caching)."""
     names = [v for v, _ in f.variables]
     k = len(names)
     if k < 2 or len(set(names)) != k or len({types for _, types in f.variables}) != 1:
         return None
     # ∃: a conjunction with x ≠ y; ∀ (the dual): a disjunction with x = y.
-    parts = _flat_parts(f.body, NOr if f.universal else NAnd)
+    junction = NOr if f.universal else NAnd
+    parts = _flat_parts(f.body, junction)
     bound = set(names)
-    literal_of: dict[str, NLit] = {}
+    literals_of: dict[str, list[NLit]] = {v: [] for v in names}
     pairs: set[frozenset[str]] = set()
     for p in parts:
         if isinstance(p, NEq):
@@ -524,18 +527,21 @@ def _counted_literal(f: NQuant) -> NLit | None:
             mentioned = {a for a in p.args if a in bound}
             if len(mentioned) != 1:
                 return None
-            (v,) = mentioned
-            if v in literal_of:
-                return None
-            literal_of[v] = p
+            literals_of[mentioned.pop()].append(p)
         else:
             return None
-    if len(literal_of) != k or len(pairs) != k * (k - 1) // 2:
+    if len(pairs) != k * (k - 1) // 2:
         return None
-    first = literal_of[names[0]]
-    for v in names[1:]:
-        lit = literal_of[v]
-        renamed = tuple(names[0] if a == v else a for a in lit.args)
-        if (lit.predicate, renamed, lit.negated) != (first.predicate, first.args, first.negated):
-            return None
-    return first
+
+    def shape(v: str) -> list[tuple[str, tuple[str, ...], bool]]:
+        return sorted((lit.predicate, tuple(names[0] if a == v else a for a in lit.args),
+                       lit.negated) for lit in literals_of[v])
+
+    first = literals_of[names[0]]
+    # One literal that is not static per variable: the leaves are then
+    # literals of distinct atoms, or constants (FormulaTable.at_least).
+    if sum(1 for lit in first if lit.predicate not in static) != 1:
+        return None
+    if any(shape(v) != shape(names[0]) for v in names[1:]):
+        return None
+    return first[0] if len(first) == 1 else junction(tuple(first))

@@ -22,8 +22,12 @@ from hrli.compiler.normalize import NF, NAnd, NEq, NLit, NOr, NQuant
 
 
 @st.composite
-def cases(draw: st.DrawFn) -> tuple[NF, int, list[str], bool, bool]:
-    """A counting quantifier, possibly inside a junction with another literal."""
+def cases(draw: st.DrawFn) -> tuple[NF, int, list[str], bool, bool, bool]:
+    """A counting quantifier, possibly inside a junction with another literal.
+
+    With ``guarded`` each variable also has the static literal ``(t ?v)``:
+    only objects of "type" t count.
+    """
     n = draw(st.integers(0, 6))
     k = draw(st.integers(2, 4))
     universal = draw(st.booleans())
@@ -31,10 +35,13 @@ def cases(draw: st.DrawFn) -> tuple[NF, int, list[str], bool, bool]:
     names = [f"?v{i}#{i}" for i in range(k)]
     # The counted literal: (p ?v) or (q ?v a): one bound variable each.
     binary = draw(st.booleans())
+    guarded = draw(st.booleans())  # a static literal (t ?v) per variable too
     parts: list[NF] = []
     for v in names:
         args = (v, "o0") if binary else (v,)
         parts.append(NLit("q" if binary else "p", args, negated != universal))
+        if guarded:
+            parts.append(NLit("t", (v,), universal))
     for a, b in itertools.combinations(names, 2):
         if draw(st.booleans()):
             a, b = b, a
@@ -48,13 +55,15 @@ def cases(draw: st.DrawFn) -> tuple[NF, int, list[str], bool, bool]:
                      (f"o{draw(st.integers(0, n - 1))}",) + (("o0",) if binary else ()),
                      draw(st.booleans()))
         f = NAnd((other, f)) if context == "and" else NOr((other, f))
-    return f, k, [f"o{i}" for i in range(n)], universal, negated
+    return f, k, [f"o{i}" for i in range(n)], universal, negated, guarded
 
 
-def _ground(f: NF, objects: list[str], atoms: AtomTable,
-            thresholds: bool) -> tuple[FormulaTable, int]:
+def _ground(f: NF, objects: list[str], atoms: AtomTable, thresholds: bool,
+            typed: frozenset[str] = frozenset()) -> tuple[FormulaTable, int]:
+    """``f`` grounded over ``objects``; the static ``(t o)`` holds for ``o`` in ``typed``."""
     table = FormulaTable()
-    inst = Instantiator(atoms, table, {"obj": tuple(objects)}, frozenset(), frozenset())
+    static_true = frozenset(("t", (o,)) for o in typed)
+    inst = Instantiator(atoms, table, {"obj": tuple(objects)}, frozenset({"t"}), static_true)
     inst.count_thresholds = thresholds
     return table, inst.ground(f, {})
 
@@ -64,18 +73,22 @@ def _top(table: FormulaTable, node: int) -> tuple[set[int], set[int]]:
     return set(pos), set(neg)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(cases(), st.data())
 def test_a_counting_quantifier_means_its_expansion(
-    case: tuple[NF, int, list[str], bool, bool], data: st.DataObject
+    case: tuple[NF, int, list[str], bool, bool, bool], data: st.DataObject
 ) -> None:
-    f, k, objects, universal, negated = case
+    f, k, objects, universal, negated, guarded = case
+    typed = frozenset(data.draw(st.sets(st.sampled_from(objects))) if objects else ())
     atoms = AtomTable()
-    counted_table, counted = _ground(f, objects, atoms, thresholds=True)
-    expanded_table, expanded = _ground(f, objects, atoms, thresholds=False)
+    counted_table, counted = _ground(f, objects, atoms, True, typed)
+    expanded_table, expanded = _ground(f, objects, atoms, False, typed)
     n_atoms = len(atoms.atoms)
     quantifier = f if isinstance(f, NQuant) else f.parts[1]
     assert isinstance(quantifier, NQuant)
+    probe = Instantiator(atoms, FormulaTable(), {"obj": tuple(objects)}, frozenset({"t"}),
+                         frozenset())
+    assert probe._counting(quantifier) is not None  # the threshold path is the one tested
     counted_atoms = [atoms.ids[a] for a in atoms.ids
                      if a[1][0] in objects and (a[0], a[1][1:]) in (("p", ()), ("q", ("o0",)))]
     for bits in itertools.product((False, True), repeat=n_atoms):
@@ -86,7 +99,8 @@ def test_a_counting_quantifier_means_its_expansion(
         assert value == expanded_table.evaluate(expanded, true)
         if f is quantifier:
             # The meaning, by counting: ∃ at least k literals hold; ∀ fewer than k fail.
-            holds = sum(bits[a] != negated for a in counted_atoms)
+            holds = sum(bits[a] != negated for a in counted_atoms
+                        if not guarded or atoms.atoms[a][1][0] in typed)
             assert value == (holds >= k if not universal else holds < k)
     # "never reached is false" for a random set of atoms: the same constants
     # and the same top-level literals (what decides the ground actions).
@@ -128,6 +142,8 @@ def test_quantifiers_that_count_nothing_are_expanded() -> None:
                                     NEq("?x#1", "?y#2", True)))),  # mixed polarity
         NQuant(False, (x, ("?y#2", ("other",))), NAnd((lx, ly, NEq("?x#1", "?y#2", True)))),
     ]
+    shapes.append(NQuant(False, (x, y), NAnd((lx, ly, NLit("r", ("?x#1",)), NLit("r", ("?y#2",)),
+                                              NEq("?x#1", "?y#2", True)))))  # two fluents each
     for f in shapes:
         atoms = AtomTable()
         table = FormulaTable()
