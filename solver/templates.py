@@ -61,6 +61,7 @@ from hrli.solver.game import (
     HUMAN,
     ROBOT,
     BoolArray,
+    Ids,
     IntArray,
     LiveGroup,
     ParityGame,
@@ -96,6 +97,9 @@ def _live_groups_reach(
                 break
             out.live_groups.append((condition, layers.edges_into_region(robot_layer), ROBOT))
             layers.add(robot_layer)
+        # Before the first human layer, R is the robot's attractor of the
+        # seed, which Zielonka's algorithm may ask for again.
+        layers.note_attractor(ROBOT)
         human_layer = layers.pending(HUMAN)
         if human_layer.size == 0:
             return
@@ -138,7 +142,7 @@ def template_constraints(
     """Run the construction; returns the cooperative region and the raw constraints."""
     arena = arena or Arena(game)
     n = arena.n
-    pr = np.array(game.priority, dtype=np.int64)
+    pr = _small_copy(game.priority)
     out = _Collected(np.zeros(arena.m, dtype=bool), [])
     mask = np.ones(n, dtype=bool)
     # The recursion is a chain; an odd level needs its sub-result, an even
@@ -170,37 +174,64 @@ def template_constraints(
     return region, out
 
 
-def _sorted_edges(edges: IntArray) -> tuple[int, ...]:
-    return tuple(unique(edges).tolist())
+def _small_copy(priority: IntArray) -> IntArray:
+    """A writable copy of the priorities, on 32-bit ints when they fit (ranks do)."""
+    pr = np.asarray(priority)
+    if pr.size and int(pr.min()) >= -(2**31) and int(pr.max()) < 2**31:
+        return np.array(pr, dtype=np.int32)
+    return np.array(pr, dtype=np.int64)
+
+
+def _sorted_ids(values: IntArray) -> Ids:
+    """Sorted distinct ids on the narrowest of int32/int64 (sorted input is kept as it is)."""
+    if values.size > 1 and not bool(np.all(values[1:] > values[:-1])):
+        values = unique(values)
+    if values.size and values.dtype != np.int32 and int(values[-1]) < 2**31:
+        values = values.astype(np.int32)
+    return Ids(values)
+
+
+def _distinct_sorted(items: list[tuple[int, Ids]]) -> list[tuple[int, Ids]]:
+    """``sorted(set(items))`` without hashing (an id run's hash makes Python ints)."""
+    items = sorted(items)
+    return [x for i, x in enumerate(items) if i == 0 or x != items[i - 1]]
 
 
 def build_templates(
     game: ParityGame, arena: Arena, cooperative: BoolArray, found: _Collected
-) -> tuple[Template, Template, tuple[tuple[int, ...], ...]]:
+) -> tuple[Template, Template, tuple[Ids, ...]]:
     """Split the constraints by owner, add the unsafe edges, sort everything."""
-    src_owner = arena.owner[arena.source]
-    unsafe = cooperative[arena.source] & ~cooperative[arena.targets]
-    # Distinct condition sets, each converted once (conditions are large;
-    # hashing them once per live group would dominate).
-    by_array: dict[int, tuple[int, ...]] = {}
+    # Per-edge flags by repeating per-vertex ones along the rows (sequential)
+    # rather than gathering through an array of sources.
+    robot_edge = np.repeat(arena.is_robot, arena.out_degree)
+    unsafe = np.zeros(arena.m, dtype=bool)
+    if not cooperative.all():
+        unsafe = np.repeat(cooperative, arena.out_degree)
+        unsafe &= ~cooperative[arena.targets]
+    # Distinct condition sets, each converted once; equal sets (from
+    # different levels) share one index.
+    by_array: dict[int, Ids] = {}
     for condition, _, _ in found.live_groups:
         if id(condition) not in by_array:
-            by_array[id(condition)] = tuple(condition.tolist())
-    conditions = tuple(sorted(set(by_array.values())))
-    index = {c: i for i, c in enumerate(conditions)}
-    cond_index = {key: index[c] for key, c in by_array.items()}
-    groups: dict[int, set[tuple[int, tuple[int, ...]]]] = {ROBOT: set(), HUMAN: set()}
+            by_array[id(condition)] = _sorted_ids(condition)
+    conditions = tuple(ids for _, ids in _distinct_sorted([(0, c) for c in by_array.values()]))
+    cond_index = {
+        key: next(i for i, c in enumerate(conditions) if c == ids)
+        for key, ids in by_array.items()
+    }
+    groups: dict[int, list[tuple[int, Ids]]] = {ROBOT: [], HUMAN: []}
     for condition, edges, owner in found.live_groups:
         if edges.size:
-            groups[owner].add((cond_index[id(condition)], _sorted_edges(edges)))
+            groups[owner].append((cond_index[id(condition)], _sorted_ids(edges)))
 
     def template(owner: int) -> Template:
-        mine = src_owner == owner
+        mine = robot_edge if owner == ROBOT else ~robot_edge
+        # flatnonzero is sorted and distinct already.
         return Template(
-            unsafe=_sorted_edges(np.flatnonzero(unsafe & mine)),
-            co_live=_sorted_edges(np.flatnonzero(found.co_live & mine)),
+            unsafe=_sorted_ids(np.flatnonzero(unsafe & mine)),
+            co_live=_sorted_ids(np.flatnonzero(found.co_live & mine)),
             live_groups=tuple(
-                LiveGroup(ci, edges) for ci, edges in sorted(groups[owner])
+                LiveGroup(ci, edges) for ci, edges in _distinct_sorted(groups[owner])
             ),
         )
 
@@ -230,8 +261,11 @@ def synthesize(game: ParityGame) -> TemplatePair:
     )
     arena = Arena(ranked)
     cooperative, found = template_constraints(ranked, arena)
-    robot, human, conditions = build_templates(ranked, arena, cooperative, found)
+    # Zielonka first: its arrays are gone before the templates become
+    # Python tuples (the largest objects of the stage).
     robot_wins, _ = zielonka(ranked, arena)
+    robot, human, conditions = build_templates(ranked, arena, cooperative, found)
+    del arena, found
     return TemplatePair(
         cooperative=cooperative,
         robot_wins=robot_wins,
