@@ -345,9 +345,12 @@ class _Game:
         return "{" + " ".join(v for v in self.f.variables if x[v]) + "}"
 
 
-def _region(g: _Game, priorities: list[tuple[int, BDD]]) -> BDD:
+def _region(g: _Game, priorities: list[tuple[int, BDD]]) -> tuple[BDD, dict[int, BDD]]:
+    """The vertices with a winning play, and per even d the Büchi set: the vertices of
+    {priority ≤ d} with a path inside it that visits a d-vertex infinitely often."""
     b = g.b
     good = b.false
+    buchi: dict[int, BDD] = {}
     for d, p_d in priorities:
         if d % 2:
             continue
@@ -358,8 +361,9 @@ def _region(g: _Game, priorities: list[tuple[int, BDD]]) -> BDD:
             if y == z:
                 break
             z = y
+        buchi[d] = z
         good = good | z
-    return g.reach_back(good, g.vertices)
+    return g.reach_back(good, g.vertices), buchi
 
 
 def fair_states(g: _Game, inside: BDD, rel: list[BDD], vertex_sets: list[BDD],
@@ -422,11 +426,11 @@ class _Refinement:
         self.sccs = 0
 
     def trim(self, x: BDD) -> BDD:
-        """The largest subset of ``x`` whose every vertex has a successor and a predecessor
-        in it."""
+        """The largest subset of ``x`` whose every vertex has a successor in it (a vertex
+        without one lies on no cycle of ``x``)."""
         g = self.g
         while True:
-            y = x & g.pre(x, self.rel) & g.post(x, self.rel)
+            y = x & g.pre(x, self.rel)
             if y == x:
                 return x
             x = y
@@ -439,23 +443,29 @@ class _Refinement:
                 if x & grp.c != b.false and x & grp.s != b.false and grp.h & into == b.false]
 
     def cascade(self, x: BDD, committed: tuple[BDD, ...]) -> BDD:
-        """``x`` after every forced removal (see the class docstring)."""
+        """``x`` after every forced removal (see the class docstring), then trimmed; again
+        until neither changes it.  The removals come first: they are set operations and one
+        edge pre-image, while a trim is a fixpoint of pre-images over the whole set."""
         b = self.b
         while True:
-            x = self.trim(x)
-            if x & self.top == b.false or any(x & c == b.false for c in committed):
-                return b.false
-            removed = b.false
-            for i in self.violated(x):
-                grp = self.groups[i]
-                if grp.c in committed or x & grp.s & -grp.c == b.false or \
-                        x & self.top & -grp.c == b.false:
-                    removed = removed | grp.s
-                elif x & grp.c & -grp.s == b.false:
-                    removed = removed | grp.c
-            if x & removed == b.false:
+            while True:
+                if x & self.top == b.false or any(x & c == b.false for c in committed):
+                    return b.false
+                removed = b.false
+                for i in self.violated(x):
+                    grp = self.groups[i]
+                    if grp.c in committed or x & grp.s & -grp.c == b.false or \
+                            x & self.top & -grp.c == b.false:
+                        removed = removed | grp.s
+                    elif x & grp.c & -grp.s == b.false:
+                        removed = removed | grp.c
+                if x & removed == b.false:
+                    break
+                x = x & -removed
+            trimmed = self.trim(x)
+            if trimmed == x:
                 return x
-            x = x & -removed
+            x = trimmed
 
     def bottom_sccs(self, x: BDD) -> Iterator[BDD]:
         """The non-trivial SCCs of ``x`` (by the edges ``rel``), one bottom SCC at a time."""
@@ -556,7 +566,7 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
         entries = unsafe[p] | co_live[p] | b.disj(h for _, h in groups[p])
         stray[p] = g.count_edges(entries & -own[p])
     check("ownership", sum(stray.values()), f"edges of the other player's vertices: {stray}")
-    region = _region(g, priorities)
+    region, buchi = _region(g, priorities)
     diff = region ^ w
     check("region", 0 if diff == b.false else 1,
           f"{g.count(diff)} vertices differ from the recomputed region, e.g. "
@@ -566,7 +576,7 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     leaks = sum(g.count_edges(leaving & own[p] & -unsafe[p]) for p in tpl)
     check("closure", leaks, f"{leaks} edges leave the region without being unsafe")
     inside_w = g.enabled & w & into_w  # the edges with both ends in W
-    checks.append(_winning_complies(g, w, inside_w, priorities, unsafe["human"],
+    checks.append(_winning_complies(g, w, inside_w, buchi, unsafe["human"],
                                     co_live["human"], groups["human"]))
     allowed = inside_w & -unsafe["robot"] & -unsafe["human"] & -co_live["robot"] & \
         -co_live["human"]
@@ -593,14 +603,15 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     return checks
 
 
-def _winning_complies(g: _Game, w: BDD, inside_w: BDD, priorities: list[tuple[int, BDD]],
+def _winning_complies(g: _Game, w: BDD, inside_w: BDD, buchi: dict[int, BDD],
                       unsafe: BDD, co_live: BDD, groups: list[tuple[BDD, BDD]]) -> SymbolicCheck:
     """(i): no winning play inside W violates Π_h (docs/verifier.md, "Symbolic files").
 
     A violation is an unsafe edge of Π_h inside W (from its target some play wins), or, for
     an even d, a cycle inside W ∩ {priority ≤ d} through a d-vertex that takes a co-live edge
     of Π_h, or that meets the condition and a source of a live group of Π_h without taking
-    one of its edges: each a generalised Büchi emptiness check (:func:`fair_states`).
+    one of its edges: each a generalised Büchi emptiness check (:func:`fair_states`), inside
+    the Büchi set of d (``buchi``; every such cycle lies in it).
     """
     b = g.b
     name = "winning-complies"
@@ -608,10 +619,12 @@ def _winning_complies(g: _Game, w: BDD, inside_w: BDD, priorities: list[tuple[in
     if bad != b.false:
         return SymbolicCheck(name, False, f"{g.count_edges(bad)} unsafe edges of the human "
                              f"template lie inside the region, e.g. from {g.describe(bad)}")
-    even = [(d, p) for d, p in priorities if d % 2 == 0]
+    roots = g.f.header["roots"]
+    top = {int(d): g.f.root(n) for d, n in roots["priorities"]}
+    even = [(d, top[d]) for d in sorted(buchi)]
 
     def below(d: int) -> BDD:
-        return w & b.disj(u for e, u in priorities if e <= d)
+        return w & buchi[d]
 
     rel = g.restrict(inside_w)
     colive_w = co_live & inside_w
