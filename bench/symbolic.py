@@ -191,13 +191,18 @@ def child(stage: str, backend: str, n_side: int, order: str, path: Path) -> dict
 def run_stage(stage: str, backend: str, n_side: int, order: str, path: Path,
               timeout: float) -> dict[str, Any]:
     """A stage in a child process: its measurements, or ``{"error": why}``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
         out = subprocess.run(
             [sys.executable, __file__, "--child", stage, backend, str(n_side), order, str(path)],
             capture_output=True, text=True, timeout=timeout, check=True,
         )
     except subprocess.TimeoutExpired:
-        return {"error": f"not finished in {timeout:.0f} s (stopped)"}
+        # subprocess.run killed and reaped the child, so its CPU time is in RUSAGE_CHILDREN:
+        # on a shared machine the CPU seconds say more than the wall-clock limit
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        used = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+        return {"error": f"not finished in {timeout:.0f} s wall ({used:.0f} CPU s; stopped)"}
     except subprocess.CalledProcessError as exc:
         last = (exc.stderr.strip().splitlines() or ["exit code " + str(exc.returncode)])[-1]
         return {"error": f"failed: {last}"}
