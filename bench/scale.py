@@ -27,6 +27,12 @@ interpreter, so both sides run with the same numpy, Spot and machine.
 
     python bench/scale.py [--cases grid3,grid4,grid5,rand700k,gridworld] [--baseline REV]
                           [--format bin|json] [--no-baseline] [--repeat 3]
+                          [--verify-baseline REV]
+
+``--verify-baseline REV`` also runs REV's ``hrli verify`` on the file this tree
+wrote (under the same ``--verify-memory`` cap), so the verifier's own change is
+measured on the same file in the same run.  Mind the machine: the default
+baseline writes the 5×5 grid's templates as JSON, which needs about 9.5 GB.
 """
 
 from __future__ import annotations
@@ -310,7 +316,7 @@ def row(label: str, new: dict[str, Any], old: dict[str, Any] | None) -> None:
 
 
 def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int,
-              memory: int | None = None) -> None:
+              memory: int | None = None, verifier: Side | None = None) -> None:
     files = write_gridworld(n, tmp / f"grid{n}")
     results: dict[str, dict[str, Any]] = {}
     outs: dict[str, str] = {}
@@ -324,6 +330,10 @@ def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int,
     sys.stdout.flush()
     for side in sides:
         key = "base" if side.name.startswith("base") else "new"
+        if key == "new" and verifier is not None:
+            # Another commit's verifier on this tree's file: the verifier's own change,
+            # with the same file format and loader work on both sides.
+            results["other"] = verifier.verify(outs[key], memory)
         if key == "base" and results[key]["stats"]["edges"] > verify_limit:
             # The baseline's JSON verifier needs more than 12 GB here.
             results[key]["verify"] = results[key]["load"] = None
@@ -333,6 +343,12 @@ def grid_case(n: int, sides: list[Side], tmp: Path, fmt: str, verify_limit: int,
         os.unlink(outs[key])
     skipped = " (baseline skipped beyond --verify-limit edges)" if old and not old["verify"] else ""
     row("hrli verify" + skipped[:0], new["verify"], old["verify"] if old else None)
+    if verifier is not None:
+        other = results["other"]
+        row(f"  {verifier.name}, same file", new["verify"], other)
+        if other["ok"] is None:
+            print(f"  ({verifier.name} stopped at the {memory / 2**30:.0f} GiB cap)"
+                  if memory else "")
     row("runtime load", new["load"], old["load"] if old else None)
     if skipped:
         print("  " + skipped.strip())
@@ -401,6 +417,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--verify-memory", type=float, default=6.0, metavar="GIB",
                     help="address-space cap of each `hrli verify` child (default 6)")
+    ap.add_argument("--verify-baseline", metavar="REV",
+                    help="also run REV's `hrli verify` on the templates file this tree wrote "
+                    "(same file and run; e.g. the commit before the vectorised verifier)")
     ap.add_argument("--verify-limit", type=int, default=5_000_000,
                     help="verify and load the baseline's files only up to this many edges "
                     "(its JSON verifier needs over 12 GB on the 5x5 grid)")
@@ -413,12 +432,15 @@ def main(argv: list[str] | None = None) -> int:
         sides = [Side.unpack(args.new, tmp / "new", "new") if args.new else Side("new", None)]
         if not args.no_baseline:
             sides.append(Side.unpack(args.baseline, tmp / "baseline"))
+        verifier = (Side.unpack(args.verify_baseline, tmp / "verifier",
+                                f"verifier of {args.verify_baseline}")
+                    if args.verify_baseline else None)
         print(f"new: {args.new or str(ROOT) + ' (this tree)'}; baseline: "
               f"{'none' if args.no_baseline else args.baseline}; {os.cpu_count()} cores")
         for case in args.cases.split(","):
             if case.startswith("grid") and case[4:].isdigit():
                 grid_case(int(case[4:]), sides, tmp, args.format, args.verify_limit,
-                          int(args.verify_memory * 2**30))
+                          int(args.verify_memory * 2**30), verifier)
             elif case.startswith("rand") and case.endswith("k"):
                 random_game_case(int(case[4:-1]) * 1000, sides, tmp, not args.no_spot)
             elif case in ("gridworld", "overcooked"):
