@@ -23,10 +23,13 @@ The frontier is processed in batches of consecutive state numbers.  Because
 the successors of a batch are taken in (state, action name) order and new
 states are numbered in order of first occurrence, the numbering equals that
 of a plain FIFO breadth-first search whatever the batch size.  Visited
-states are found through sorted runs of 64-bit keys (the state itself when
-it fits in one word, else a hash verified against the stored row) searched
-with ``np.searchsorted`` and merged like a binary counter, so every step is a
-numpy call over the whole batch.
+states are an open-addressing hash table of state ids, probed for the whole
+batch at once (rows compared in full, so a hash collision costs a probe,
+never a wrong id), so every step is a numpy call over the whole batch.
+
+A conjunction of the clauses over *all* k-subsets of a set of atoms (how
+PDDL says "fewer than k of these hold") is recognised and evaluated as a
+popcount threshold (:class:`Threshold`).
 
 Derived predicates are evaluated per state by a stratified fixpoint (PDDL
 2.2, Edelkamp & Hoffmann 2004; Thiébaux, Hoffmann & Nebel, *In defense of
@@ -36,6 +39,8 @@ derived atom changes.
 
 from __future__ import annotations
 
+import itertools
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -45,9 +50,9 @@ import numpy as np
 import numpy.typing as npt
 
 from hrli import progress as progress_display
-from hrli.compiler.ground_formula import AND, CONST, LIT, TRUE, FormulaTable
+from hrli.compiler.ground_formula import AND, CONST, LIT, OR, TRUE, FormulaTable
 from hrli.compiler.reachability import GroundTask
-from hrli.errors import HrliError, InternalError, LimitExceeded
+from hrli.errors import HrliError, LimitExceeded
 
 U64 = np.uint64
 Bits = npt.NDArray[np.uint64]
@@ -59,7 +64,8 @@ Progress = Callable[[int, int, float], None]
 
 DEAD_END_MODES = ("wait", "error", "lose")
 
-_HASH_MULTIPLIERS = (0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9)
+#: Seeds the state hash that picks hash-table slots (any fixed odd constant).
+_HASH_SEED = 0x9E3779B97F4A7C15
 
 
 class DeadEndError(HrliError):
@@ -75,10 +81,6 @@ class ExplorationInterrupted(LimitExceeded):
     exit_code = 130
 
 
-class _HashCollision(Exception):
-    pass
-
-
 @dataclass(frozen=True)
 class ExplorationResult:
     """The raw BFS output, before labelling."""
@@ -90,6 +92,22 @@ class ExplorationResult:
     dead_ends: int
     lose: BoolArray | None
     seconds: float
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """``#true(atoms) >= bound`` (``at_least``) or ``< bound`` over state bits.
+
+    ``words`` holds the atoms as (word index, bit mask) pairs, so the count is
+    a popcount per word.  A conjunction of the clauses ``¬a ∨ ¬b ∨ ¬c`` over
+    *every* 3-subset of a set U says "fewer than 3 of U are true"; such a
+    family of C(|U|, k) clauses is evaluated as one count instead of one
+    Boolean operation per literal of every clause (see :meth:`Compiled.junction_plan`).
+    """
+
+    words: tuple[tuple[int, int], ...]
+    at_least: bool
+    bound: int
 
 
 class Compiled:
@@ -172,12 +190,13 @@ class Compiled:
         groups: dict[int, list[int]] = {}
         for k, f in enumerate(index_fact):
             groups.setdefault(f, []).append(k)
+        # (index fact, actions, pos masks, pos | neg masks, residual nodes)
         self.groups: list[tuple[int, IntArray, Bits, Bits, list[tuple[int, int]]]] = []
         for f in sorted(groups):
             ids = np.array(groups[f], dtype=np.int64)
             res = [(j, int(self.residual[k])) for j, k in enumerate(groups[f])
                    if self.residual[k] != TRUE]
-            self.groups.append((f, ids, self.pos[ids], self.neg[ids], res))
+            self.groups.append((f, ids, self.pos[ids], self.pos[ids] | self.neg[ids], res))
         # Derived atoms: the rules of each stratum, and which nodes depend on
         # derived atoms (those cannot be cached while the fixpoint runs).
         self.n_derived = len(task.derived)
@@ -185,6 +204,97 @@ class Compiled:
         for ax in task.axioms:
             self.strata[ax.stratum].append((self.derived_col[ax.head], ax.body))
         self._depends: dict[int, bool] = {}
+        self._plans: dict[int, tuple[tuple[Threshold, ...], tuple[int, ...]]] = {}
+
+    def junction_plan(self, node: int) -> tuple[tuple[Threshold, ...], tuple[int, ...]]:
+        """How to evaluate the junction ``node``: counting thresholds and the remaining children.
+
+        The children of a conjunction that are disjunctions of k literals of
+        one sign, over fluents, are grouped by (k, sign) and split into
+        connected components by shared atoms.  A component whose clauses are
+        *all* C(|U|, k) k-subsets of its atom set U (hash-consing makes equal
+        clauses one node, so counting them suffices) is a symmetric threshold:
+
+        * ⋀ over k-subsets of ⋁ ¬a  ⟺  #true(U) < k,
+        * ⋀ over k-subsets of ⋁ a   ⟺  #false(U) < k  ⟺  #true(U) ≥ |U| − k + 1,
+
+        and dually for a disjunction of conjunctions (⋁ of ⋀ a ⟺ #true ≥ k,
+        ⋁ of ⋀ ¬a ⟺ #true < |U| − k + 1).  PDDL writes cardinality this way
+        ("no three distinct blue cells": C(25, 3) = 2,300 clauses on a 5×5
+        grid), and a popcount per state word replaces thousands of operations.
+        Everything else stays a child.  Planned once per node.
+        """
+        found = self._plans.get(node)
+        if found is not None:
+            return found
+        f = self.formulas
+        kind = f.kind[node]
+        inner = OR if kind == AND else AND
+        families: dict[tuple[int, int], list[int]] = {}
+        children: list[int] = []
+        for ch in f.data[node]:
+            sign = self._uniform_clause(ch, inner)
+            if sign is None:
+                children.append(ch)
+            else:
+                families.setdefault((len(f.data[ch]), sign), []).append(ch)
+        thresholds: list[Threshold] = []
+        for (k, negated), clauses in sorted(families.items()):
+            for atoms, members in self._components(clauses):
+                if len(members) < 2 or len(members) != math.comb(len(atoms), k):
+                    children.extend(members)
+                    continue
+                words: dict[int, int] = {}
+                for a in atoms:
+                    b = self.bit_of[a]
+                    words[b >> 6] = words.get(b >> 6, 0) | (1 << (b & 63))
+                counts_true = (kind == AND) == bool(negated)
+                bound = k if counts_true else len(atoms) - k + 1
+                thresholds.append(Threshold(tuple(sorted(words.items())),
+                                            at_least=(kind == OR) == counts_true, bound=bound))
+        # children keep the DAG's order, so evaluation order does not depend on the grouping
+        order = {ch: i for i, ch in enumerate(f.data[node])}
+        found = (tuple(thresholds), tuple(sorted(children, key=order.__getitem__)))
+        self._plans[node] = found
+        return found
+
+    def _uniform_clause(self, node: int, kind: str) -> int | None:
+        """The sign of ``node``'s literals if it is a junction of ``kind`` over fluent literals of
+        one sign, else None."""
+        f = self.formulas
+        if f.kind[node] != kind:
+            return None
+        signs = set()
+        for lit in f.data[node]:
+            if f.kind[lit] != LIT or f.data[lit][0] not in self.bit_of:
+                return None
+            signs.add(f.data[lit][1])
+        return signs.pop() if len(signs) == 1 else None
+
+    def _components(self, clauses: list[int]) -> list[tuple[list[int], list[int]]]:
+        """Clauses grouped by shared atoms (union-find): (sorted atoms, clauses) per component."""
+        f = self.formulas
+        parent: dict[int, int] = {}
+
+        def root(a: int) -> int:
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        for cl in clauses:
+            atoms = [f.data[lit][0] for lit in f.data[cl]]
+            for a in atoms:
+                parent.setdefault(a, a)
+            r = root(atoms[0])
+            for a in atoms[1:]:
+                parent[root(a)] = r
+        groups: dict[int, tuple[list[int], list[int]]] = {}
+        for a in sorted(parent):
+            groups.setdefault(root(a), ([], []))[0].append(a)
+        for cl in clauses:
+            groups[root(f.data[f.data[cl][0]][0])][1].append(cl)
+        return [groups[r] for r in sorted(groups, key=lambda r: groups[r][0][0])]
 
     @staticmethod
     def _set(row: Bits, bit: int) -> None:
@@ -216,6 +326,7 @@ class BatchEval:
         self.n = len(x)
         self.cols: dict[int, BoolArray] = {}
         self.cache: dict[int, BoolArray] = {}
+        self.counts: dict[Threshold, BoolArray] = {}
         self.derived: npt.NDArray[np.bool_] | None = None
         self._fixpoint = False
 
@@ -250,12 +361,16 @@ class BatchEval:
     def value(self, node: int) -> BoolArray:
         """Value of formula node ``node`` on every state of the batch (cached unless it reads
         derived atoms mid-fixpoint).
+
+        Values are shared between nodes and with the caller, never modified in
+        place: a junction writes into the fresh array of its first operation.
         """
         cached = self.cache.get(node)
         if cached is not None:
             return cached
         f = self.c.formulas
         kind = f.kind[node]
+        out: BoolArray
         if kind == CONST:
             out = np.full(self.n, node == TRUE, dtype=bool)
         elif kind == LIT:
@@ -266,34 +381,57 @@ class BatchEval:
             else:
                 d = self.derived if self._fixpoint else self.derived_values()
                 assert d is not None
+                # a copy: the fixpoint keeps growing the derived columns
                 out = d[:, self.c.derived_col[atom]].copy()
             if neg:
                 out = ~out
         else:
-            children = f.data[node]
-            out = self.value(children[0]).copy()
-            if kind == AND:
-                for ch in children[1:]:
-                    out &= self.value(ch)
-            else:
-                for ch in children[1:]:
-                    out |= self.value(ch)
+            thresholds, children = self.c.junction_plan(node)
+            op = np.logical_and if kind == AND else np.logical_or
+            values = itertools.chain((self.threshold(t) for t in thresholds),
+                                     (self.value(ch) for ch in children))
+            out = next(values)
+            second = next(values, None)
+            if second is not None:
+                out = op(out, second)
+                for v in values:
+                    op(out, v, out=out)
         if not (self._fixpoint and self.c.depends_on_derived(node)):
             self.cache[node] = out
         return out
 
+    def threshold(self, t: Threshold) -> BoolArray:
+        """Value of a counting threshold on the batch: popcounts of the masked state words."""
+        found = self.counts.get(t)
+        if found is None:
+            # uint8 counts overflow beyond four full words: widen then
+            wide = np.int32 if len(t.words) > 3 else np.uint8
+            total = np.zeros(self.n, dtype=wide)
+            for word, mask in t.words:
+                total += _popcount(self.x[:, word] & U64(mask))
+            found = total >= t.bound if t.at_least else total < t.bound
+            self.counts[t] = found
+        return found
 
-def _hash(x: Bits, seed: int) -> npt.NDArray[np.uint64]:
-    """A 64-bit key per row: the row itself for one word, else a seeded mix.
 
-    Each word is folded in through the splitmix64 finaliser (Steele, Lea &
-    Flood, *Fast splittable pseudorandom number generators*, OOPSLA 2014),
-    a bijection with full avalanche, so structured states (one-hot
-    encodings differing in a few bits) do not collide systematically.
+def _popcount(words: Bits) -> npt.NDArray[np.uint8]:
+    """Set bits of each ``uint64`` (numpy ≥ 2's ``bitwise_count``, else a byte table)."""
+    if hasattr(np, "bitwise_count"):
+        return np.bitwise_count(words)
+    table = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
+    return table[np.ascontiguousarray(words).view(np.uint8).reshape(-1, 8)].sum(
+        axis=1, dtype=np.uint8)
+
+
+def _hash(x: Bits) -> npt.NDArray[np.uint64]:
+    """A 64-bit hash per row: each word folded in through the splitmix64 finaliser.
+
+    The finaliser (Steele, Lea & Flood, *Fast splittable pseudorandom number
+    generators*, OOPSLA 2014) is a bijection with full avalanche, so
+    structured states (one-hot encodings differing in a few bits) spread over
+    the table's slots.
     """
-    if x.shape[1] == 1:
-        return x[:, 0].copy()
-    h = np.full(len(x), U64(seed), dtype=U64)
+    h = np.full(len(x), U64(_HASH_SEED), dtype=U64)
     for w in range(x.shape[1]):
         h ^= x[:, w]
         h ^= h >> U64(30)
@@ -305,32 +443,85 @@ def _hash(x: Bits, seed: int) -> npt.NDArray[np.uint64]:
 
 
 class _Visited:
-    """Sorted runs of (key, state id), merged like a binary counter."""
+    """The stored states as an open-addressing hash table of state ids, probed a batch at once.
 
-    def __init__(self) -> None:
-        self.runs: list[tuple[npt.NDArray[np.uint64], IntArray]] = []
+    Linear probing (Knuth, TAOCP vol. 3, §6.4, algorithm L) at load at most
+    1/2.  A slot holds -1 (empty), a state id (its row is in the store) or,
+    while a batch is being numbered, ``-2 - p`` for position ``p`` of the
+    batch (a state not stored yet).  Rows are compared in full, so the hash
+    only picks slots: a collision costs a probe, never a wrong answer.  Each
+    probing round is a few numpy operations on the rows still unresolved;
+    the table holds 4 bytes per slot (8 beyond 2^31 states).
+    """
 
-    def find(self, keys: npt.NDArray[np.uint64]) -> IntArray:
-        out = np.full(len(keys), -1, dtype=np.int64)
-        for run_keys, run_ids in self.runs:
-            pos = np.searchsorted(run_keys, keys)
-            np.minimum(pos, len(run_keys) - 1, out=pos)
-            hit = run_keys[pos] == keys
-            out[hit] = run_ids[pos[hit]]
-        return out
+    def __init__(self, store: _Store, id_type: Any) -> None:
+        self.store = store
+        self.table: IntArray = np.full(1 << 10, -1, dtype=id_type)
 
-    def add(self, keys: npt.NDArray[np.uint64], ids: IntArray) -> None:
-        """Add ``keys`` (sorted) with their ids."""
-        if not len(keys):
+    def _slots(self, rows: Bits) -> IntArray:
+        bits = len(self.table).bit_length() - 1
+        return (_hash(rows) >> U64(64 - bits)).astype(np.int64)
+
+    def _reserve(self, count: int) -> None:
+        """Grow the table (and re-insert the stored states) to hold ``count`` at load ≤ 1/2."""
+        size = len(self.table)
+        if 2 * count <= size:
             return
-        self.runs.append((keys, ids))
-        while len(self.runs) > 1 and len(self.runs[-2][0]) <= 2 * len(self.runs[-1][0]):
-            k2, i2 = self.runs.pop()
-            k1, i1 = self.runs.pop()
-            k = np.concatenate((k1, k2))
-            i = np.concatenate((i1, i2))
-            order = np.argsort(k, kind="stable")
-            self.runs.append((k[order], i[order]))
+        while 2 * count > size:
+            size *= 2
+        self.table = np.full(size, -1, dtype=self.table.dtype)
+        chunk = 1 << 20
+        for lo in range(0, self.store.n, chunk):
+            hi = min(self.store.n, lo + chunk)
+            ids = np.arange(lo, hi, dtype=self.table.dtype)
+            slots = self._slots(self.store.rows[lo:hi])
+            mask = size - 1
+            while len(ids):  # distinct states: claim free slots, losers probe on
+                free = self.table[slots] == -1
+                self.table[slots[free]] = ids[free]
+                lost = self.table[slots] != ids
+                ids = ids[lost]
+                slots = (slots[lost] + 1) & mask
+
+    def number(self, succ: Bits) -> IntArray:
+        """State ids of the rows ``succ``; unseen rows are stored and numbered in order of first
+        occurrence (so the numbering is that of a FIFO breadth-first search)."""
+        n = len(succ)
+        store = self.store
+        base = store.n
+        self._reserve(base + n)
+        table = self.table
+        mask = len(table) - 1
+        # The batch is staged behind the stored rows, so a slot's value v is
+        # a row of the store either way: v < base a state, v ≥ base the
+        # batch position v - base of a state claimed during this call.
+        rows = store.stage(succ)
+        slots = self._slots(succ)
+        pending: IntArray | None = None  # None: every row (the first round)
+        while pending is None or len(pending):
+            s = slots if pending is None else slots[pending]
+            held = table[s]
+            free = held == -1
+            if free.any():
+                # claim: one of the rows contending for a free slot wins it
+                at = s[free]
+                table[at] = (np.flatnonzero(free) if pending is None else pending[free]) + base
+                held[free] = table[at]
+            mine = succ if pending is None else succ[pending]
+            differ = (rows[held] != mine).any(axis=1)
+            pending = np.flatnonzero(differ) if pending is None else pending[differ]
+            slots[pending] = (slots[pending] + 1) & mask  # linear probing: the next slot
+        held = table[slots]
+        new = np.flatnonzero(held >= base)
+        if len(new):
+            new_slots = slots[new]
+            # the first position of each new state: the smallest claim
+            np.minimum.at(table, new_slots, (new + base).astype(table.dtype))
+            first = new[table[new_slots] == new + base]
+            table[slots[first]] = np.arange(base, base + len(first), dtype=table.dtype)
+            store.extend(succ[first])
+            held = table[slots]
+        return held
 
 
 class _Store:
@@ -350,40 +541,56 @@ class _Store:
         self.rows[self.n : need] = new
         self.n = need
 
+    def stage(self, rows: Bits) -> Bits:
+        """Copy ``rows`` just behind the stored ones, without storing them; return all rows."""
+        n = self.n
+        self.extend(rows)
+        self.n = n
+        return self.rows
+
 
 def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
     """All (row, action, successor row) of a batch, ordered by row then action."""
     ev = BatchEval(compiled, x)
-    all_rows = np.arange(len(x), dtype=np.int64)
-    srcs: list[IntArray] = []
-    acts: list[IntArray] = []
+    n_actions = compiled.n_actions
+    # Each group yields its edges as keys row · |A| + action, ascending (rows
+    # ascend, and a group's actions are in index order); one sort of the
+    # keys, which are distinct, orders all edges by (row, action).
+    keys: list[IntArray] = []
     # Facts true in no row of the batch rule out their whole group at once.
     present = np.bitwise_or.reduce(x, axis=0) if len(x) else np.zeros(x.shape[1], dtype=U64)
     present_words = [int(w) for w in present]
-    for fact, ids, pos, neg, residual in compiled.groups:
+    one_word = x.shape[1] == 1
+    for fact, ids, pos, care, residual in compiled.groups:
         if fact >= 0 and not (present_words[fact >> 6] >> (fact & 63)) & 1:
             continue
-        rows = all_rows if fact < 0 else np.flatnonzero(ev.bit(fact))
-        if not len(rows):
-            continue
-        sub = x[rows][:, None, :]
-        ok = ((sub & pos[None]) == pos[None]).all(axis=2)
-        ok &= ((sub & neg[None]) == 0).all(axis=2)
+        # A group of one action is checked on every row: its index fact is
+        # one of its precondition bits, and indexing would cost as much.
+        rows: IntArray | None = None
+        sub = x
+        if fact >= 0 and len(ids) > 1:
+            rows = np.flatnonzero(ev.bit(fact))
+            if not len(rows):
+                continue
+            sub = x[rows]
+        # (state & care) == pos: the positive bits set and the negative ones clear
+        if one_word:
+            ok = (sub[:, :1] & care[None, :, 0]) == pos[None, :, 0]
+        else:
+            ok = ((sub[:, None, :] & care[None]) == pos[None]).all(axis=2)
         for j, node in residual:
             col = ok[:, j]
             if col.any():
-                ok[:, j] = col & ev.value(node)[rows]
+                value = ev.value(node)
+                ok[:, j] = col & (value if rows is None else value[rows])
         r, g = np.nonzero(ok)
-        srcs.append(rows[r])
-        acts.append(ids[g])
-    if srcs:
-        src = np.concatenate(srcs)
-        act = np.concatenate(acts)
-        if len(compiled.groups) > 1:
-            # one int64 sort key (row, action) is cheaper than a lexsort
-            order = np.argsort(src * compiled.n_actions + act, kind="stable")
-            src = src[order]
-            act = act[order]
+        keys.append((r if rows is None else rows[r]) * n_actions + ids[g])
+    if keys:
+        key = np.concatenate(keys) if len(keys) > 1 else keys[0]
+        if len(keys) > 1:
+            key.sort()
+        src = key // n_actions
+        act = key - src * n_actions
     else:
         src = np.empty(0, dtype=np.int64)
         act = np.empty(0, dtype=np.int64)
@@ -430,14 +637,8 @@ def explore(
     """
     if dead_end not in DEAD_END_MODES:
         raise HrliError(f"unknown dead-end mode {dead_end!r} (choose wait, error or lose)")
-    for attempt, multiplier in enumerate(_HASH_MULTIPLIERS):
-        try:
-            return _explore(compiled, initial_turn, dead_end, wait_action, lose_action,
-                            max_states, progress, batch, multiplier, describe)
-        except _HashCollision:
-            if attempt == len(_HASH_MULTIPLIERS) - 1:
-                raise InternalError("64-bit state hashes collided under every seed") from None
-    raise InternalError("unreachable")
+    return _explore(compiled, initial_turn, dead_end, wait_action, lose_action, max_states,
+                    progress, batch, describe)
 
 
 def _explore(
@@ -449,7 +650,6 @@ def _explore(
     max_states: int,
     progress: Progress | bool | None,
     batch: int,
-    multiplier: int,
     describe: Callable[[Bits], str] | None,
 ) -> ExplorationResult:
     start = time.perf_counter()
@@ -460,15 +660,14 @@ def _explore(
         Compiled._set(init[0], c.bit_of[a])
     if c.two_player and initial_turn == 1:
         Compiled._set(init[0], c.turn_bit)
-    store = _Store(c.words)
-    store.extend(init)
-    visited = _Visited()
-    visited.add(_hash(init, multiplier), np.zeros(1, dtype=np.int64))
     targets: list[IntArray] = []
     actions: list[npt.NDArray[np.int32]] = []
     # Integer widths by size: a state id fits 32 bits below 2^31 states, an
     # action id 16 bits below 2^15 actions (4 + 2 bytes per edge, not 8 + 4).
     state_type: Any = np.int32 if max_states < 2**31 - 2 else np.int64
+    store = _Store(c.words)
+    visited = _Visited(store, state_type)
+    visited.number(init)
     action_type: Any = np.int16 if c.n_actions + 2 < 2**15 else np.int32
     degrees: list[IntArray] = []
     n_edges = 0
@@ -518,7 +717,7 @@ def _explore(
                     order = np.argsort(src, kind="stable")
                     src, act, succ = src[order], act[order], succ[order]
                     degree[stuck] = 1
-            ids = _number(succ, store, visited, multiplier)
+            ids = visited.number(succ)
             targets.append(ids.astype(state_type))
             actions.append(act.astype(action_type))
             degrees.append(degree)
@@ -565,46 +764,6 @@ def _explore(
         lose=lose,
         seconds=seconds,
     )
-
-
-def _number(succ: Bits, store: _Store, visited: _Visited, multiplier: int) -> IntArray:
-    """State ids of successor rows; unseen rows get new ids in order of first occurrence."""
-    if not len(succ):
-        return np.empty(0, dtype=np.int64)
-    keys = _hash(succ, multiplier)
-    uniq, first, inverse = _unique(keys)
-    exact = succ.shape[1] == 1
-    if not exact and not (succ == succ[first[inverse]]).all():
-        raise _HashCollision
-    found = visited.find(uniq)
-    hit = found >= 0
-    if not exact and hit.any() and not (store.rows[found[hit]] == succ[first[hit]]).all():
-        raise _HashCollision
-    fresh = np.flatnonzero(~hit)
-    if len(fresh):
-        order = fresh[np.argsort(first[fresh], kind="stable")]
-        found[order] = np.arange(store.n, store.n + len(order), dtype=np.int64)
-        store.extend(succ[first[order]])
-        visited.add(uniq[fresh], found[fresh])
-    return found[inverse]
-
-
-def _unique(keys: npt.NDArray[np.uint64]) -> tuple[npt.NDArray[np.uint64], IntArray, IntArray]:
-    """``np.unique(keys, return_index=True, return_inverse=True)`` with one unstable sort.
-
-    The first occurrence of each key is the minimum original position in its
-    run of equal keys, so the (faster) unstable sort suffices.
-    """
-    order = np.argsort(keys)
-    ordered = keys[order]
-    starts = np.empty(len(keys), dtype=bool)
-    starts[0] = True
-    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
-    begin = np.flatnonzero(starts)
-    first = np.minimum.reduceat(order, begin)
-    inverse = np.empty(len(keys), dtype=np.int64)
-    inverse[order] = np.cumsum(starts) - 1
-    return ordered[begin], first, inverse
 
 
 class _Bar:

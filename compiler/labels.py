@@ -177,48 +177,143 @@ def _pos(f: m.TFormula) -> m.SourcePos | None:
     return f.pos if f.pos.line else None
 
 
-def evaluate(
-    expr: LExpr, ev: BatchEval, memo: dict[int, BoolArray] | None = None
-) -> BoolArray:
-    """The value of a compiled proposition on every row of ``ev``'s batch.
+class _Program:
+    """The compiled propositions as one hash-consed DAG of vectorised operations.
 
-    ``memo`` (by node identity) keeps the value of every node already
-    evaluated on this batch, so a shared definition costs once.  Values in it
-    are never modified in place.
+    Lowering folds the constants (static atoms, equalities, quantifier
+    bindings that make a part true or false), flattens nested junctions and
+    interns equal operations, so the 625 bindings of ``forall a, b in cell``
+    on a 5×5 grid leave one operation per neighbouring pair and the
+    definitions they share are one operation each.  An operation is
+    ``("node", n)`` (formula-DAG node ``n``, evaluated by
+    :class:`~hrli.compiler.explore.BatchEval`), ``("const", v)``,
+    ``("not", a)``, ``("and"|"or"|"xor"|"iff", parts)`` or
+    ``("count", op, bound, parts)``; operands are earlier operations.
     """
-    if memo is None:
-        memo = {}
-    key = id(expr)
-    if key in memo:
-        return memo[key]
-    if isinstance(expr, _Node):
-        value = ev.value(expr.node)
-    elif isinstance(expr, _Not):
-        value = ~evaluate(expr.arg, ev, memo)
-    elif isinstance(expr, _Count):
-        total = np.zeros(ev.n, dtype=np.int64)
-        for p in expr.parts:
-            total += evaluate(p, ev, memo)
-        value = np.asarray(_COMPARE[expr.op](total, expr.bound), dtype=bool)
-    else:
-        value = _junction(expr, [evaluate(p, ev, memo) for p in expr.parts], ev.n)
-    memo[key] = value
-    return value
+
+    def __init__(self, expressions: list[LExpr]) -> None:
+        self.ops: list[tuple[Any, ...]] = []
+        self._index: dict[tuple[Any, ...], int] = {}
+        self._lowered: dict[int, int] = {}
+        self._keep: list[LExpr] = []  # the lowered expressions, alive so their ids stay unique
+        self.roots = [self._lower(e) for e in expressions]
+        # the last operation reading each value: it can be dropped after that one
+        self.last_use = list(range(len(self.ops)))
+        for i, op in enumerate(self.ops):
+            for child in _operands(op):
+                self.last_use[child] = i
+        for r in self.roots:
+            self.last_use[r] = len(self.ops)
+
+    def _op(self, op: tuple[Any, ...]) -> int:
+        found = self._index.get(op)
+        if found is None:
+            found = len(self.ops)
+            self.ops.append(op)
+            self._index[op] = found
+        return found
+
+    def _const(self, i: int) -> bool | None:
+        op = self.ops[i]
+        return bool(op[1]) if op[0] == "const" else None
+
+    def _lower(self, expr: LExpr) -> int:
+        found = self._lowered.get(id(expr))
+        if found is None:
+            found = self._lower_new(expr)
+            self._lowered[id(expr)] = found
+            self._keep.append(expr)
+        return found
+
+    def _lower_new(self, expr: LExpr) -> int:
+        if isinstance(expr, _Node):
+            if expr.node in (TRUE, FALSE):
+                return self._op(("const", expr.node == TRUE))
+            return self._op(("node", expr.node))
+        if isinstance(expr, _Not):
+            arg = self._lower(expr.arg)
+            value = self._const(arg)
+            if value is not None:
+                return self._op(("const", not value))
+            if self.ops[arg][0] == "not":
+                return int(self.ops[arg][1])
+            return self._op(("not", arg))
+        parts = [self._lower(p) for p in expr.parts]
+        if isinstance(expr, _Count):
+            # a constant part adds 0 or 1 to every state's count
+            offset = sum(1 for p in parts if self._const(p) is True)
+            rest = tuple(p for p in parts if self._const(p) is None)
+            if not rest:
+                return self._op(("const", bool(_COMPARE[expr.op](offset, expr.bound))))
+            return self._op(("count", expr.op, expr.bound - offset, rest))
+        if expr.op in ("and", "or"):
+            unit = expr.op == "and"
+            children: set[int] = set()
+            for p in parts:
+                value = self._const(p)
+                if value is None:
+                    op = self.ops[p]
+                    children.update(op[1] if op[0] == expr.op else (p,))
+                elif value != unit:
+                    return self._op(("const", not unit))  # false absorbs ∧, true absorbs ∨
+            if not children:
+                return self._op(("const", unit))
+            if len(children) == 1:
+                return next(iter(children))
+            return self._op((expr.op, tuple(sorted(children))))
+        if not parts:  # ⊕ or ↔ of nothing: false, as the left fold from false gives
+            return self._op(("const", False))
+        return self._op((expr.op, tuple(parts)))
+
+    def run(self, ev: BatchEval, out: BoolArray) -> None:
+        """Evaluate on ``ev``'s batch; column ``k`` of ``out`` gets proposition ``k``."""
+        values: dict[int, BoolArray] = {}
+        columns: dict[int, list[int]] = {}
+        for k, r in enumerate(self.roots):
+            columns.setdefault(r, []).append(k)
+        for i, op in enumerate(self.ops):
+            values[i] = _apply(op, values, ev)
+            for k in columns.get(i, ()):
+                out[:, k] = values[i]
+            for child in set(_operands(op)):  # an operand may occur twice (x ⊕ x)
+                if self.last_use[child] == i:
+                    del values[child]
 
 
-def _junction(expr: _Junction, values: list[BoolArray], n: int) -> BoolArray:
-    if not values:
-        return np.full(n, expr.op == "and", dtype=bool)
-    out = values[0].copy()
-    for v in values[1:]:
-        if expr.op == "and":
-            out &= v
-        elif expr.op == "or":
-            out |= v
-        elif expr.op == "xor":
-            out ^= v
-        else:  # iff
-            out = out == v
+def _operands(op: tuple[Any, ...]) -> tuple[int, ...]:
+    kind = op[0]
+    if kind in ("node", "const"):
+        return ()
+    if kind == "not":
+        return (op[1],)
+    if kind == "count":
+        return tuple(op[3])
+    return tuple(op[1])
+
+
+def _apply(op: tuple[Any, ...], values: dict[int, BoolArray], ev: BatchEval) -> BoolArray:
+    """One operation on the batch (never modifying an operand in place)."""
+    kind = op[0]
+    if kind == "node":
+        return ev.value(op[1])
+    if kind == "const":
+        return np.full(ev.n, bool(op[1]), dtype=bool)
+    if kind == "not":
+        return ~values[op[1]]
+    if kind == "count":
+        parts = op[3]
+        total = np.zeros(ev.n, dtype=np.int16 if len(parts) < 2**15 else np.int64)
+        for p in parts:
+            total += values[p]
+        return np.asarray(_COMPARE[op[1]](total, op[2]), dtype=bool)
+    parts = op[1]
+    out = values[parts[0]].copy() if len(parts) == 1 else None
+    ufunc = {"and": np.logical_and, "or": np.logical_or, "xor": np.logical_xor,
+             "iff": np.equal}[kind]
+    if out is None:
+        out = ufunc(values[parts[0]], values[parts[1]])
+        for p in parts[2:]:
+            ufunc(out, values[p], out=out)
     return out
 
 
@@ -226,14 +321,18 @@ def label_states(
     compiled: Compiled,
     bits: npt.NDArray[np.uint64],
     expressions: list[LExpr],
-    batch: int = 65536,
+    batch: int = 1 << 18,
 ) -> BoolArray:
-    """``labels[s, k]``: proposition ``k`` in state ``s`` (rows of ``bits``)."""
+    """``labels[s, k]``: proposition ``k`` in state ``s`` (rows of ``bits``).
+
+    The propositions are lowered to one :class:`_Program` and evaluated on
+    batches of ``batch`` states, each value dropped after its last use.
+    """
     n = len(bits)
     labels = np.zeros((n, len(expressions)), dtype=bool)
+    if not expressions:
+        return labels
+    program = _Program(expressions)
     for lo in range(0, n, batch):
-        ev = BatchEval(compiled, bits[lo : lo + batch])
-        memo: dict[int, BoolArray] = {}  # shared definitions, once per batch
-        for k, expr in enumerate(expressions):
-            labels[lo : lo + batch, k] = evaluate(expr, ev, memo)
+        program.run(BatchEval(compiled, bits[lo : lo + batch]), labels[lo : lo + batch])
     return labels

@@ -1,0 +1,200 @@
+"""The explorer's kernels: counting thresholds, the visited-state table, the label program.
+
+Each is checked against an independent oracle: the naive reference explorer
+(:mod:`hrli.compiler.reference`, which evaluates the lifted formulas), the
+formula table's own recursive ``evaluate``, or a Python ``dict``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hrli.compiler import model as m
+from hrli.compiler.explore import BatchEval, Compiled, _Store, _Visited
+from hrli.compiler.ground import build_state_graph, explore_classical
+from hrli.compiler.pddl import parse_domain, parse_problem
+from hrli.compiler.reachability import ground
+from hrli.compiler.reference import reference_explore
+from hrli.compiler.task import parse_task
+from hrli.compiler.task_query import expand, propositions
+
+# Four cardinality preconditions, each written as PDDL writes them (a
+# quantifier over distinct objects), one per (junction, sign) pair, and one
+# over neighbouring pairs only (not every pair: no threshold).
+COUNTING_DOMAIN = """
+(define (domain counting)
+  (:requirements :adl)
+  (:types obj)
+  (:predicates (on ?x - obj) (near ?x ?y - obj))
+  (:action switch-on :parameters (?x - obj)
+    :precondition (not (on ?x)) :effect (on ?x))
+  (:action switch-off :parameters (?x - obj)
+    :precondition (on ?x) :effect (not (on ?x)))
+  (:action fewer-than-three-on :parameters ()
+    :precondition (not (exists (?x ?y ?z - obj)
+                    (and (on ?x) (on ?y) (on ?z)
+                         (not (= ?x ?y)) (not (= ?x ?z)) (not (= ?y ?z)))))
+    :effect (and))
+  (:action two-on :parameters ()
+    :precondition (exists (?x ?y - obj) (and (on ?x) (on ?y) (not (= ?x ?y))))
+    :effect (and))
+  (:action fewer-than-two-off :parameters ()
+    :precondition (forall (?x ?y - obj) (or (= ?x ?y) (on ?x) (on ?y)))
+    :effect (and))
+  (:action two-off :parameters ()
+    :precondition (exists (?x ?y - obj)
+                    (and (not (on ?x)) (not (on ?y)) (not (= ?x ?y))))
+    :effect (and))
+  (:action no-neighbours-on :parameters ()
+    :precondition (not (exists (?x ?y - obj) (and (near ?x ?y) (on ?x) (on ?y))))
+    :effect (and)))
+"""
+
+COUNTING_PROBLEM = """
+(define (problem five) (:domain counting)
+  (:objects o1 o2 o3 o4 o5 - obj)
+  (:init (near o1 o2) (near o2 o3) (near o3 o4))
+  (:goal (and)))
+"""
+
+COUNTING_TASK = """
+players robot: switch-on fewer-than-three-on two-on
+players human: switch-off fewer-than-two-off two-off no-neighbours-on
+first robot
+define lit(x) := on(x)
+define three := count x in obj: lit(x) >= 3
+define pair := exists x, y in obj: x != y & on(x) & on(y)
+define odd := on(o1) xor on(o2) xor on(o3) xor three
+define same := (on(o4) <-> on(o5)) <-> pair
+robot: G F (three | odd)
+human: G F (same & !pair)
+"""
+
+
+def _counting() -> tuple[m.Domain, m.Problem, m.Task]:
+    domain = parse_domain(COUNTING_DOMAIN)
+    problem = parse_problem(COUNTING_PROBLEM)
+    return domain, problem, parse_task(COUNTING_TASK, "<task>", domain, problem)
+
+
+def _residual(compiled: Compiled, schema: str) -> int:
+    (k,) = [k for k, a in enumerate(compiled.task.actions) if a.schema == schema]
+    return int(compiled.residual[k])
+
+
+def test_complete_clause_families_become_thresholds() -> None:
+    domain, problem, _ = _counting()
+    compiled = Compiled(ground(domain, problem), None)
+    for schema in ("fewer-than-three-on", "two-on", "fewer-than-two-off", "two-off"):
+        thresholds, rest = compiled.junction_plan(_residual(compiled, schema))
+        assert len(thresholds) == 1 and rest == (), schema
+    # over neighbouring pairs only: 3 of the C(5, 2) = 10 clauses, evaluated one by one
+    thresholds, rest = compiled.junction_plan(_residual(compiled, "no-neighbours-on"))
+    assert thresholds == () and len(rest) == 3
+
+
+@pytest.mark.parametrize("dead_end", ["wait", "lose"])
+def test_counting_game_matches_reference(dead_end: str) -> None:
+    domain, problem, task = _counting()
+    props = [(name, expand(atom, task)) for name, atom in propositions(task)]
+    assert [name for name, _ in props] == ["three", "odd", "same", "pair"]
+    fast = build_state_graph(domain, problem, task, dead_end=dead_end, propositions=props)
+    schemas = {r.schema: 0 for r in task.players.robot} | {r.schema: 1 for r in task.players.human}
+    ref = reference_explore(domain, problem, owner=lambda schema, args: schemas[schema], first=0,
+                            dead_end=dead_end, task=task, propositions=props)
+    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
+    assert fast.n_states == 2 * 2**5  # every on/off pattern, with either player to move
+    for s in range(fast.n_states):
+        got = [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)]
+        assert got == ref.edges[s]
+        assert tuple(bool(v) for v in fast.labels[s]) == ref.labels[s]
+
+
+def test_counting_classical_matches_reference() -> None:
+    domain, problem, _ = _counting()
+    fast = explore_classical(domain, problem)
+    ref = reference_explore(domain, problem)
+    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
+    for s in range(fast.n_states):
+        assert [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)] \
+            == ref.edges[s]
+
+
+# The four (junction, sign) pairs again, over pairs, for a grid of objects wide
+# enough that the fluents span two state words.
+WIDE_DOMAIN = """
+(define (domain wide)
+  (:requirements :adl)
+  (:types obj)
+  (:predicates (on ?x - obj))
+  (:action switch-on :parameters (?x - obj)
+    :precondition (not (on ?x)) :effect (on ?x))
+  (:action fewer-than-two-on :parameters ()
+    :precondition (not (exists (?x ?y - obj) (and (on ?x) (on ?y) (not (= ?x ?y)))))
+    :effect (and))
+  (:action two-on :parameters ()
+    :precondition (exists (?x ?y - obj) (and (on ?x) (on ?y) (not (= ?x ?y))))
+    :effect (and))
+  (:action fewer-than-two-off :parameters ()
+    :precondition (forall (?x ?y - obj) (or (= ?x ?y) (on ?x) (on ?y)))
+    :effect (and))
+  (:action two-off :parameters ()
+    :precondition (exists (?x ?y - obj)
+                    (and (not (on ?x)) (not (on ?y)) (not (= ?x ?y))))
+    :effect (and)))
+"""
+
+
+def test_threshold_over_several_words_matches_formula() -> None:
+    """70 fluents span two state words; "two distinct on" is C(70, 2) = 2,415 clauses."""
+    objects = " ".join(f"o{i}" for i in range(70))
+    domain = parse_domain(WIDE_DOMAIN)
+    problem = parse_problem(f"(define (problem p) (:domain wide) (:objects {objects} - obj) "
+                            "(:init) (:goal (and)))")
+    compiled = Compiled(ground(domain, problem), None)
+    assert compiled.words == 2
+    nodes = [_residual(compiled, s) for s in ("fewer-than-two-on", "two-on",
+                                               "fewer-than-two-off", "two-off")]
+    rng = np.random.default_rng(7)
+    rows = np.zeros((120, 2), dtype=np.uint64)
+    for i in range(len(rows)):
+        # popcounts around every bound: 0-3 bits on, or 0-3 bits off
+        k = int(rng.integers(0, 4))
+        on = rng.choice(70, size=k, replace=False)
+        bits = set(on.tolist()) if i % 2 else set(range(70)) - set(on.tolist())
+        for b in bits:
+            rows[i, b >> 6] |= np.uint64(1 << (b & 63))
+    ev = BatchEval(compiled, rows)
+    bit_of = compiled.bit_of
+    for node in nodes:
+        assert compiled.junction_plan(node)[0]
+        got = ev.value(node)
+        for i, row in enumerate(rows):
+            def true(atom: int, row: np.ndarray = row) -> bool:
+                b = bit_of[atom]
+                return bool((int(row[b >> 6]) >> (b & 63)) & 1)
+            assert bool(got[i]) == compiled.formulas.evaluate(node, true)
+
+
+@pytest.mark.parametrize("words", [1, 2])
+def test_visited_numbers_in_order_of_first_occurrence(words: int) -> None:
+    rng = np.random.default_rng(words)
+    # a pool of distinct rows, many sharing their first word (only the second tells them apart)
+    pool = rng.integers(0, 2**63, size=(3000, words), dtype=np.uint64)
+    if words == 2:
+        pool[1500:, 0] = pool[:1500, 0]
+    pool = np.unique(pool, axis=0)
+    store = _Store(words)
+    visited = _Visited(store, np.int32)
+    ids: dict[bytes, int] = {}
+    for size in (1, 5, 700, 4000, 0, 9000):  # the table grows on the way
+        batch = pool[rng.integers(0, len(pool), size=size)]
+        expected = []
+        for row in batch:
+            expected.append(ids.setdefault(row.tobytes(), len(ids)))
+        got = visited.number(batch)
+        assert got.tolist() == expected
+        assert store.n == len(ids)
+    for key, i in ids.items():
+        assert store.rows[i].tobytes() == key
