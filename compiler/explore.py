@@ -50,7 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrli import progress as progress_display
-from hrli.compiler.ground_formula import AND, CONST, LIT, OR, TRUE, FormulaTable
+from hrli.compiler.ground_formula import AND, CONST, LIT, TRUE, FormulaTable
 from hrli.compiler.reachability import GroundTask
 from hrli.errors import HrliError, LimitExceeded
 
@@ -63,6 +63,9 @@ IntArray = npt.NDArray[np.int64]
 Progress = Callable[[int, int, float], None]
 
 DEAD_END_MODES = ("wait", "error", "lose")
+
+#: The most assignments :meth:`Compiled._as_threshold` evaluates to prove a threshold.
+_THRESHOLD_CHECK_ROWS = 1 << 16
 
 #: Seeds the state hash that picks hash-table slots (any fixed odd constant).
 _HASH_SEED = 0x9E3779B97F4A7C15
@@ -190,13 +193,23 @@ class Compiled:
         groups: dict[int, list[int]] = {}
         for k, f in enumerate(index_fact):
             groups.setdefault(f, []).append(k)
-        # (index fact, actions, pos masks, pos | neg masks, residual nodes)
-        self.groups: list[tuple[int, IntArray, Bits, Bits, list[tuple[int, int]]]] = []
+        self.groups: list[_Group] = []
+        singles: list[int] = []
         for f in sorted(groups):
-            ids = np.array(groups[f], dtype=np.int64)
-            res = [(j, int(self.residual[k])) for j, k in enumerate(groups[f])
-                   if self.residual[k] != TRUE]
-            self.groups.append((f, ids, self.pos[ids], self.pos[ids] | self.neg[ids], res))
+            if f >= 0 and len(groups[f]) == 1:
+                singles.extend(groups[f])
+            else:
+                self.groups.append(_Group(self, f, groups[f]))
+        # Groups of one action are checked together (see successors).
+        self.singles = _Group(self, -1, singles, narrow=False) if singles else None
+        # index fact bit -> position among the singles; the index facts per word
+        self.single_of_bit = np.full(64 * self.words, -1, dtype=np.int64)
+        by_word: dict[int, int] = {}
+        for j, k in enumerate(singles):
+            f = index_fact[k]
+            self.single_of_bit[f] = j
+            by_word[f >> 6] = by_word.get(f >> 6, 0) | (1 << (f & 63))
+        self.single_masks = [(w, U64(m)) for w, m in sorted(by_word.items())]
         # Derived atoms: the rules of each stratum, and which nodes depend on
         # derived atoms (those cannot be cached while the fixpoint runs).
         self.n_derived = len(task.derived)
@@ -205,75 +218,131 @@ class Compiled:
             self.strata[ax.stratum].append((self.derived_col[ax.head], ax.body))
         self._depends: dict[int, bool] = {}
         self._plans: dict[int, tuple[tuple[Threshold, ...], tuple[int, ...]]] = {}
+        self._supports: dict[int, tuple[int, frozenset[int]]] = {}
 
     def junction_plan(self, node: int) -> tuple[tuple[Threshold, ...], tuple[int, ...]]:
         """How to evaluate the junction ``node``: counting thresholds and the remaining children.
 
-        The children of a conjunction that are disjunctions of k literals of
-        one sign, over fluents, are grouped by (k, sign) and split into
-        connected components by shared atoms.  A component whose clauses are
-        *all* C(|U|, k) k-subsets of its atom set U (hash-consing makes equal
-        clauses one node, so counting them suffices) is a symmetric threshold:
-
-        * ⋀ over k-subsets of ⋁ ¬a  ⟺  #true(U) < k,
-        * ⋀ over k-subsets of ⋁ a   ⟺  #false(U) < k  ⟺  #true(U) ≥ |U| − k + 1,
-
-        and dually for a disjunction of conjunctions (⋁ of ⋀ a ⟺ #true ≥ k,
-        ⋁ of ⋀ ¬a ⟺ #true < |U| − k + 1).  PDDL writes cardinality this way
-        ("no three distinct blue cells": C(25, 3) = 2,300 clauses on a 5×5
-        grid), and a popcount per state word replaces thousands of operations.
-        Everything else stays a child.  Planned once per node.
+        The children that are junctions over fluent literals of one sign are
+        grouped by sign and split into connected components by shared atoms.
+        The junction of a component (of two or more children) is *monotone*
+        in its literals, and a monotone function f of n literals is the
+        threshold "at least t hold" exactly when it is false on every
+        (t−1)-subset and true on every t-subset of them (monotonicity
+        gives every other assignment).  :meth:`_as_threshold` finds t on
+        the n+1 prefix assignments and checks those C(n, t−1) + C(n, t)
+        assignments on a synthetic batch, so the rewrite is proved, not
+        guessed.  PDDL writes cardinality this way ("no three distinct blue
+        cells", whether expanded into its C(25, 3) = 2,300 clauses or built as
+        a counting DAG), and one popcount per state word replaces hundreds of
+        Boolean operations.  Everything else stays a child.  Planned once per
+        node.
         """
         found = self._plans.get(node)
         if found is not None:
             return found
         f = self.formulas
         kind = f.kind[node]
-        inner = OR if kind == AND else AND
-        families: dict[tuple[int, int], list[int]] = {}
+        by_sign: dict[int, list[int]] = {}
         children: list[int] = []
         for ch in f.data[node]:
-            sign = self._uniform_clause(ch, inner)
-            if sign is None:
+            sign = self._support(ch)[0]
+            if sign < 0:
                 children.append(ch)
             else:
-                families.setdefault((len(f.data[ch]), sign), []).append(ch)
+                by_sign.setdefault(sign, []).append(ch)
         thresholds: list[Threshold] = []
-        for (k, negated), clauses in sorted(families.items()):
-            for atoms, members in self._components(clauses):
-                if len(members) < 2 or len(members) != math.comb(len(atoms), k):
-                    children.extend(members)
-                    continue
-                words: dict[int, int] = {}
-                for a in atoms:
-                    b = self.bit_of[a]
-                    words[b >> 6] = words.get(b >> 6, 0) | (1 << (b & 63))
-                counts_true = (kind == AND) == bool(negated)
-                bound = k if counts_true else len(atoms) - k + 1
-                thresholds.append(Threshold(tuple(sorted(words.items())),
-                                            at_least=(kind == OR) == counts_true, bound=bound))
+        for sign, members in sorted(by_sign.items()):
+            for atoms, component in self._components(members):
+                # with its literal children, else (a literal that is a separate
+                # conjunct, say) without them
+                junctions = [ch for ch in component if f.kind[ch] != LIT]
+                t = None
+                if len(junctions) > 0 and len(component) > 1:
+                    t = self._as_threshold(kind, component, atoms, sign)
+                if t is None and 1 < len(junctions) < len(component):
+                    inner = sorted(frozenset().union(*(self._support(ch)[1] for ch in junctions)))
+                    t = self._as_threshold(kind, junctions, inner, sign)
+                    if t is not None:
+                        component = [ch for ch in component if f.kind[ch] == LIT]
+                        thresholds.append(t)
+                        t = None
+                if t is None:
+                    children.extend(component)
+                else:
+                    thresholds.append(t)
         # children keep the DAG's order, so evaluation order does not depend on the grouping
         order = {ch: i for i, ch in enumerate(f.data[node])}
         found = (tuple(thresholds), tuple(sorted(children, key=order.__getitem__)))
         self._plans[node] = found
         return found
 
-    def _uniform_clause(self, node: int, kind: str) -> int | None:
-        """The sign of ``node``'s literals if it is a junction of ``kind`` over fluent literals of
-        one sign, else None."""
-        f = self.formulas
-        if f.kind[node] != kind:
-            return None
-        signs = set()
-        for lit in f.data[node]:
-            if f.kind[lit] != LIT or f.data[lit][0] not in self.bit_of:
-                return None
-            signs.add(f.data[lit][1])
-        return signs.pop() if len(signs) == 1 else None
+    def _support(self, node: int) -> tuple[int, frozenset[int]]:
+        """(sign, atoms) of a formula over fluent literals of one sign (0 positive, 1 negated);
+        sign -1 when the signs are mixed or an atom is not a fluent."""
+        found = self._supports.get(node)
+        if found is None:
+            f = self.formulas
+            kind = f.kind[node]
+            if kind == CONST:
+                found = (-1, frozenset())
+            elif kind == LIT:
+                atom, neg = f.data[node]
+                found = (int(neg), frozenset((atom,))) if atom in self.bit_of \
+                    else (-1, frozenset())
+            else:
+                parts = [self._support(ch) for ch in f.data[node]]
+                signs = {sign for sign, _ in parts}
+                found = (signs.pop(), frozenset().union(*(a for _, a in parts))) \
+                    if len(signs) == 1 and -1 not in signs else (-1, frozenset())
+            self._supports[node] = found
+        return found
 
-    def _components(self, clauses: list[int]) -> list[tuple[list[int], list[int]]]:
-        """Clauses grouped by shared atoms (union-find): (sorted atoms, clauses) per component."""
-        f = self.formulas
+    def _as_threshold(self, kind: str, members: list[int], atoms: list[int],
+                      sign: int) -> Threshold | None:
+        """The junction (``kind``) of ``members`` as a :class:`Threshold`, if it is one (see
+        :meth:`junction_plan`); None when it is not or checking would take too many rows."""
+        n = len(atoms)
+
+        def values(true_sets: list[tuple[int, ...]]) -> BoolArray:
+            # rows where exactly the literals at the given positions of ``atoms`` hold
+            rows = np.zeros((len(true_sets), self.words), dtype=U64)
+            for r, chosen in enumerate(true_sets):
+                for i in chosen:
+                    self._set(rows[r], self.bit_of[atoms[i]])
+            if sign:  # a negated literal holds where its atom is false
+                for a in atoms:
+                    b = self.bit_of[a]
+                    rows[:, b >> 6] ^= U64(1 << (b & 63))
+            ev = BatchEval(self, rows, plain=True)
+            op = np.logical_and if kind == AND else np.logical_or
+            out = ev.value(members[0]).copy()
+            for ch in members[1:]:
+                op(out, ev.value(ch), out=out)
+            return out
+
+        prefix = values([tuple(range(m)) for m in range(n + 1)])
+        if prefix[0] or not prefix[-1]:
+            return None  # constant (monotone, and true with none or false with all)
+        t = int(np.argmax(prefix))
+        if math.comb(n, t - 1) + math.comb(n, t) > _THRESHOLD_CHECK_ROWS:
+            return None
+        below = values(list(itertools.combinations(range(n), t - 1)))
+        at = values(list(itertools.combinations(range(n), t)))
+        if below.any() or not at.all():
+            return None
+        words: dict[int, int] = {}
+        for a in atoms:
+            b = self.bit_of[a]
+            words[b >> 6] = words.get(b >> 6, 0) | (1 << (b & 63))
+        # at least t literals hold: t atoms true, or (negated) at most n − t true
+        if sign:
+            return Threshold(tuple(sorted(words.items())), at_least=False, bound=n - t + 1)
+        return Threshold(tuple(sorted(words.items())), at_least=True, bound=t)
+
+    def _components(self, members: list[int]) -> list[tuple[list[int], list[int]]]:
+        """Formulas grouped by shared atoms (union-find): (sorted atoms, formulas) per
+        component."""
         parent: dict[int, int] = {}
 
         def root(a: int) -> int:
@@ -282,8 +351,9 @@ class Compiled:
                 a = parent[a]
             return a
 
-        for cl in clauses:
-            atoms = [f.data[lit][0] for lit in f.data[cl]]
+        supports = {m: sorted(self._support(m)[1]) for m in members}
+        for m in members:
+            atoms = supports[m]
             for a in atoms:
                 parent.setdefault(a, a)
             r = root(atoms[0])
@@ -292,8 +362,8 @@ class Compiled:
         groups: dict[int, tuple[list[int], list[int]]] = {}
         for a in sorted(parent):
             groups.setdefault(root(a), ([], []))[0].append(a)
-        for cl in clauses:
-            groups[root(f.data[f.data[cl][0]][0])][1].append(cl)
+        for m in members:
+            groups[root(supports[m][0])][1].append(m)
         return [groups[r] for r in sorted(groups, key=lambda r: groups[r][0][0])]
 
     @staticmethod
@@ -320,10 +390,11 @@ class Compiled:
 class BatchEval:
     """Values of condition nodes on a batch of states (rows of ``x``)."""
 
-    def __init__(self, compiled: Compiled, x: Bits) -> None:
+    def __init__(self, compiled: Compiled, x: Bits, plain: bool = False) -> None:
         self.c = compiled
         self.x = x
         self.n = len(x)
+        self.plain = plain  # every junction from its children (no thresholds)
         self.cols: dict[int, BoolArray] = {}
         self.cache: dict[int, BoolArray] = {}
         self.counts: dict[Threshold, BoolArray] = {}
@@ -386,7 +457,8 @@ class BatchEval:
             if neg:
                 out = ~out
         else:
-            thresholds, children = self.c.junction_plan(node)
+            thresholds, children = ((), f.data[node]) if self.plain \
+                else self.c.junction_plan(node)
             op = np.logical_and if kind == AND else np.logical_or
             values = itertools.chain((self.threshold(t) for t in thresholds),
                                      (self.value(ch) for ch in children))
@@ -463,25 +535,45 @@ class _Visited:
         return (_hash(rows) >> U64(64 - bits)).astype(np.int64)
 
     def _reserve(self, count: int) -> None:
-        """Grow the table (and re-insert the stored states) to hold ``count`` at load ≤ 1/2."""
+        """Grow the table (and re-insert the stored states) to hold ``count`` at load ≤ 1/2.
+
+        The stored states are distinct, so re-inserting them needs no
+        comparisons: inserted in order of their home slot, each state takes
+        its home or the slot after its predecessor, whichever is later — a
+        running maximum, after one sort of (home, id) pairs packed into
+        64-bit words.  The few pushed past the last slot wrap around to the
+        front.
+        """
         size = len(self.table)
         if 2 * count <= size:
             return
         while 2 * count > size:
             size *= 2
-        self.table = np.full(size, -1, dtype=self.table.dtype)
-        chunk = 1 << 20
-        for lo in range(0, self.store.n, chunk):
-            hi = min(self.store.n, lo + chunk)
-            ids = np.arange(lo, hi, dtype=self.table.dtype)
-            slots = self._slots(self.store.rows[lo:hi])
-            mask = size - 1
-            while len(ids):  # distinct states: claim free slots, losers probe on
-                free = self.table[slots] == -1
-                self.table[slots[free]] = ids[free]
-                lost = self.table[slots] != ids
-                ids = ids[lost]
-                slots = (slots[lost] + 1) & mask
+        table = np.full(size, -1, dtype=self.table.dtype)
+        self.table = table
+        n = self.store.n
+        if not n:
+            return
+        packed = self._slots(self.store.rows[:n]).astype(U64) << U64(32)
+        packed |= np.arange(n, dtype=U64)
+        packed.sort()
+        home = (packed >> U64(32)).astype(np.int64)
+        ids = (packed & U64(0xFFFFFFFF)).astype(table.dtype)
+        del packed
+        rank = np.arange(n, dtype=np.int64)
+        home -= rank
+        np.maximum.accumulate(home, out=home)
+        home += rank
+        inside = home < size
+        table[home[inside]] = ids[inside]
+        ids = ids[~inside]
+        slots = np.zeros(len(ids), dtype=np.int64)  # wrapped: probe on from slot 0
+        while len(ids):
+            free = table[slots] == -1
+            table[slots[free]] = ids[free]  # distinct states: a contested slot has one winner
+            lost = table[slots] != ids
+            ids = ids[lost]
+            slots = slots[lost] + 1
 
     def number(self, succ: Bits) -> IntArray:
         """State ids of the rows ``succ``; unseen rows are stored and numbered in order of first
@@ -497,22 +589,25 @@ class _Visited:
         # batch position v - base of a state claimed during this call.
         rows = store.stage(succ)
         slots = self._slots(succ)
+        found = table[slots]  # what each row's slot holds, then the slot it resolves to
         pending: IntArray | None = None  # None: every row (the first round)
-        while pending is None or len(pending):
-            s = slots if pending is None else slots[pending]
-            held = table[s]
+        while True:
+            held = found if pending is None else table[slots[pending]]
             free = held == -1
             if free.any():
                 # claim: one of the rows contending for a free slot wins it
-                at = s[free]
+                at = slots[free] if pending is None else slots[pending[free]]
                 table[at] = (np.flatnonzero(free) if pending is None else pending[free]) + base
                 held[free] = table[at]
+            if pending is not None:
+                found[pending] = held
             mine = succ if pending is None else succ[pending]
             differ = (rows[held] != mine).any(axis=1)
             pending = np.flatnonzero(differ) if pending is None else pending[differ]
+            if not len(pending):
+                break
             slots[pending] = (slots[pending] + 1) & mask  # linear probing: the next slot
-        held = table[slots]
-        new = np.flatnonzero(held >= base)
+        new = np.flatnonzero(found >= base)
         if len(new):
             new_slots = slots[new]
             # the first position of each new state: the smallest claim
@@ -520,8 +615,8 @@ class _Visited:
             first = new[table[new_slots] == new + base]
             table[slots[first]] = np.arange(base, base + len(first), dtype=table.dtype)
             store.extend(succ[first])
-            held = table[slots]
-        return held
+            found[new] = table[new_slots]
+        return found
 
 
 class _Store:
@@ -549,6 +644,37 @@ class _Store:
         return self.rows
 
 
+class _Group:
+    """Actions checked together: masks, residual nodes, and what all of them need."""
+
+    def __init__(self, c: Compiled, fact: int, actions: list[int], narrow: bool = True) -> None:
+        self.fact = fact  # the index fact (-1: none)
+        self.ids = np.array(actions, dtype=np.int64)  # ascending
+        self.pos = c.pos[self.ids]
+        self.care = c.pos[self.ids] | c.neg[self.ids]  # (state & care) == pos: the literals hold
+        self.residual = [(j, int(c.residual[k])) for j, k in enumerate(actions)
+                         if c.residual[k] != TRUE]
+        # The literals and residual node every action of the group needs: a
+        # batch is narrowed to the rows that have them before the per-action
+        # check (the turn bit halves the rows, a shared "supply left"
+        # condition is evaluated once).
+        self.common_pos = np.bitwise_and.reduce(self.pos, axis=0)
+        self.common_care = self.common_pos | np.bitwise_and.reduce(c.neg[self.ids], axis=0)
+        if fact >= 0:  # the rows have it already
+            self.common_care[fact >> 6] &= ~U64(1 << (fact & 63))
+            self.common_pos[fact >> 6] &= ~U64(1 << (fact & 63))
+        nodes = {node for _, node in self.residual}
+        self.common_residual = TRUE
+        if narrow and len(nodes) == 1 and len(self.residual) == len(actions) > 1:
+            self.common_residual = nodes.pop()
+            self.residual = []
+        self.narrow = narrow and len(actions) > 1 and \
+            (bool(self.common_care.any()) or self.common_residual != TRUE)
+        self.residual_of = np.full(len(actions), -1, dtype=np.int64)
+        for j, node in self.residual:
+            self.residual_of[j] = node
+
+
 def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
     """All (row, action, successor row) of a batch, ordered by row then action."""
     ev = BatchEval(compiled, x)
@@ -560,34 +686,27 @@ def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
     # Facts true in no row of the batch rule out their whole group at once.
     present = np.bitwise_or.reduce(x, axis=0) if len(x) else np.zeros(x.shape[1], dtype=U64)
     present_words = [int(w) for w in present]
-    one_word = x.shape[1] == 1
-    for fact, ids, pos, care, residual in compiled.groups:
+    for group in compiled.groups:
+        fact = group.fact
         if fact >= 0 and not (present_words[fact >> 6] >> (fact & 63)) & 1:
             continue
-        # A group of one action is checked on every row: its index fact is
-        # one of its precondition bits, and indexing would cost as much.
-        rows: IntArray | None = None
-        sub = x
-        if fact >= 0 and len(ids) > 1:
-            rows = np.flatnonzero(ev.bit(fact))
-            if not len(rows):
-                continue
-            sub = x[rows]
-        # (state & care) == pos: the positive bits set and the negative ones clear
-        if one_word:
-            ok = (sub[:, :1] & care[None, :, 0]) == pos[None, :, 0]
-        else:
-            ok = ((sub[:, None, :] & care[None]) == pos[None]).all(axis=2)
-        for j, node in residual:
-            col = ok[:, j]
-            if col.any():
-                value = ev.value(node)
-                ok[:, j] = col & (value if rows is None else value[rows])
-        r, g = np.nonzero(ok)
-        keys.append((r if rows is None else rows[r]) * n_actions + ids[g])
+        rows: IntArray | None = None if fact < 0 else np.flatnonzero(ev.bit(fact))
+        if group.narrow:
+            sub = x if rows is None else x[rows]
+            keep = ((sub & group.common_care) == group.common_pos).all(axis=1)
+            if group.common_residual != TRUE:
+                value = ev.value(group.common_residual)
+                keep &= value if rows is None else value[rows]
+            kept = np.flatnonzero(keep)
+            rows = kept if rows is None else rows[kept]
+        if rows is not None and not len(rows):
+            continue
+        keys.append(_applicable(ev, group, x if rows is None else x[rows], rows, n_actions))
+    if compiled.singles is not None:
+        keys.append(_applicable_singles(ev, compiled, x, n_actions))
     if keys:
         key = np.concatenate(keys) if len(keys) > 1 else keys[0]
-        if len(keys) > 1:
+        if len(keys) > 1 or compiled.singles is not None:
             key.sort()
         src = key // n_actions
         act = key - src * n_actions
@@ -614,6 +733,66 @@ def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
     else:
         succ = (base & compiled.keep[act]) | compiled.add[act]
     return src, act, succ
+
+
+def _applicable(ev: BatchEval, group: _Group, sub: Bits, rows: IntArray | None,
+                n_actions: int) -> IntArray:
+    """Edge keys row · |A| + action of ``group`` on the rows ``sub`` (batch rows ``rows``,
+    None: all)."""
+    if sub.shape[1] == 1:
+        ok = (sub[:, :1] & group.care[None, :, 0]) == group.pos[None, :, 0]
+    else:
+        ok = ((sub[:, None, :] & group.care[None]) == group.pos[None]).all(axis=2)
+    for j, node in group.residual:
+        col = ok[:, j]
+        if col.any():
+            value = ev.value(node)
+            ok[:, j] = col & (value if rows is None else value[rows])
+    flat = np.flatnonzero(ok)  # row-major, as np.nonzero, but cheaper for 2-D
+    r, g = np.divmod(flat, ok.shape[1])
+    return (r if rows is None else rows[r]) * n_actions + group.ids[g]
+
+
+def _applicable_singles(ev: BatchEval, c: Compiled, x: Bits, n_actions: int) -> IntArray:
+    """Edge keys of the actions alone in their index group, all at once.
+
+    The (row, index fact) pairs of the batch are read off the state words
+    one lowest set bit at a time (masked to the index facts), so the work
+    follows the pairs, not rows × actions; each action is then checked on
+    the rows where its index fact holds.  The pairs come out in no
+    particular order: the caller sorts the keys.
+    """
+    singles = c.singles
+    assert singles is not None
+    rs: list[IntArray] = []
+    js: list[IntArray] = []
+    for word, mask in c.single_masks:
+        vals = x[:, word] & mask
+        rows = np.flatnonzero(vals)
+        vals = vals[rows]
+        while len(rows):
+            low = vals & (~vals + U64(1))  # the lowest set bit, two's complement
+            bit = np.frexp(low.astype(np.float64))[1] - 1  # exact: a power of two
+            rs.append(rows)
+            js.append(c.single_of_bit[bit + 64 * word])
+            vals ^= low
+            left = np.flatnonzero(vals)
+            rows = rows[left]
+            vals = vals[left]
+    if not rs:
+        return np.empty(0, dtype=np.int64)
+    r = np.concatenate(rs)
+    j = np.concatenate(js)
+    if x.shape[1] == 1:
+        ok = (x[:, 0][r] & singles.care[:, 0][j]) == singles.pos[:, 0][j]
+    else:
+        ok = ((x[r] & singles.care[j]) == singles.pos[j]).all(axis=1)
+    if singles.residual:
+        node_of = singles.residual_of[j]
+        for node in np.unique(node_of[ok & (node_of >= 0)]).tolist():
+            on = np.flatnonzero(ok & (node_of == node))
+            ok[on] = ev.value(node)[r[on]]
+    return r[ok] * n_actions + singles.ids[j[ok]]
 
 
 def explore(

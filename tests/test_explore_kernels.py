@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hrli.compiler import model as m
-from hrli.compiler.explore import BatchEval, Compiled, _Store, _Visited
+from hrli.compiler.explore import BatchEval, Compiled, _Store, _Visited, successors
 from hrli.compiler.ground import build_state_graph, explore_classical
 from hrli.compiler.pddl import parse_domain, parse_problem
 from hrli.compiler.reachability import ground
@@ -198,3 +198,106 @@ def test_visited_numbers_in_order_of_first_occurrence(words: int) -> None:
         assert store.n == len(ids)
     for key, i in ids.items():
         assert store.rows[i].tobytes() == key
+
+
+# More than 48 ground actions, so the explorer indexes them: the actions at
+# one position share their index fact (a group, with per-action residuals),
+# unmark(?p) is alone with its index fact (checked with the other lone ones,
+# one of them with a residual disjunction), and mark's "fewer than two
+# marked" is a threshold.
+TOKEN_DOMAIN = """
+(define (domain token)
+  (:requirements :adl)
+  (:types pos)
+  (:predicates (at ?p - pos) (marked ?p - pos) (next ?p ?q - pos))
+  (:action step :parameters (?p ?q - pos)
+    :precondition (and (at ?p) (next ?p ?q)) :effect (and (not (at ?p)) (at ?q)))
+  (:action jump :parameters (?p ?q - pos)
+    :precondition (and (at ?p) (not (= ?p ?q)) (not (marked ?q)))
+    :effect (and (not (at ?p)) (at ?q)))
+  (:action mark :parameters (?p - pos)
+    :precondition (and (at ?p) (not (marked ?p))
+                       (not (exists (?x ?y - pos) (and (marked ?x) (marked ?y) (not (= ?x ?y))))))
+    :effect (marked ?p))
+  (:action unmark :parameters (?p - pos)
+    :precondition (and (marked ?p) (or (at ?p) (at p0) (marked p1)))
+    :effect (not (marked ?p))))
+"""
+
+TOKEN_PROBLEM = """
+(define (problem ring) (:domain token)
+  (:objects p0 p1 p2 p3 p4 p5 p6 p7 - pos)
+  (:init (at p0) (next p0 p1) (next p1 p2) (next p2 p3) (next p3 p4) (next p4 p5)
+         (next p5 p6) (next p6 p7) (next p7 p0))
+  (:goal (and)))
+"""
+
+TOKEN_TASK = """
+players robot: step jump
+players human: mark unmark
+first human
+robot: G F at(p3)
+human: G F marked(p5)
+"""
+
+
+def test_indexed_actions_match_reference() -> None:
+    domain = parse_domain(TOKEN_DOMAIN)
+    problem = parse_problem(TOKEN_PROBLEM)
+    task = parse_task(TOKEN_TASK, "<task>", domain, problem)
+    compiled = Compiled(ground(domain, problem), None)
+    assert compiled.n_actions > 48 and compiled.singles is not None
+    assert any(len(g.ids) > 1 for g in compiled.groups)
+    assert compiled.singles.residual
+    schemas = {"step": 0, "jump": 0, "mark": 1, "unmark": 1}
+    for dead_end in ("wait", "lose"):
+        fast = build_state_graph(domain, problem, task, dead_end=dead_end, propositions=[])
+        ref = reference_explore(domain, problem, owner=lambda schema, args: schemas[schema],
+                                first=1, dead_end=dead_end, task=task, propositions=[])
+        assert (fast.n_states, fast.n_edges, fast.dead_ends) == \
+            (ref.n_states, ref.n_edges, ref.dead_ends)
+        for s in range(fast.n_states):
+            got = [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)]
+            assert got == ref.edges[s]
+    fast = explore_classical(domain, problem)
+    ref = reference_explore(domain, problem)
+    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
+    for s in range(fast.n_states):
+        assert [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)] \
+            == ref.edges[s]
+
+
+@pytest.mark.parametrize("two_player", [False, True])
+def test_successors_of_arbitrary_rows_match_the_preconditions(two_player: bool) -> None:
+    """Random rows (reachable or not: no token, several tokens, only lone actions applicable):
+    the edges are exactly the (row, action) pairs whose precondition holds, in that order."""
+    gt = ground(parse_domain(TOKEN_DOMAIN), parse_problem(TOKEN_PROBLEM))
+    owners = [0 if a.schema in ("step", "jump") else 1 for a in gt.actions] if two_player \
+        else None
+    compiled = Compiled(gt, owners)
+    rng = np.random.default_rng(3)
+    total_bits = compiled.n_fluents + (1 if two_player else 0)
+    at_bits = [compiled.bit_of[a] for a in gt.fluents if gt.atoms.atoms[a][0] == "at"]
+    for density, token in ((0.05, True), (0.2, True), (0.5, True), (0.5, False)):
+        on = rng.random((200, total_bits)) < density
+        if not token:  # no index fact of a group holds: only lone actions apply
+            on[:, at_bits] = False
+        x = np.zeros((len(on), compiled.words), dtype=np.uint64)
+        for b in range(total_bits):
+            x[on[:, b], b >> 6] |= np.uint64(1 << (b & 63))
+        src, act, succ = successors(compiled, x)
+        expected = []
+        for r in range(len(x)):
+            def true(atom: int, row: np.ndarray = on[r]) -> bool:
+                return bool(row[compiled.bit_of[atom]])
+            for k, a in enumerate(gt.actions):
+                turn_ok = not two_player or bool(on[r, compiled.turn_bit]) == (owners[k] == 1)
+                if turn_ok and compiled.formulas.evaluate(a.precondition, true):
+                    expected.append((r, k))
+        assert list(zip(src.tolist(), act.tolist(), strict=True)) == expected
+        # add-after-delete on every edge
+        for e, (r, k) in enumerate(expected):
+            want = x[r].copy()
+            want &= compiled.keep[k]
+            want |= compiled.add[k]
+            assert (succ[e] == want).all()
