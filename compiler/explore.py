@@ -67,8 +67,8 @@ DEAD_END_MODES = ("wait", "error", "lose")
 #: The most assignments :meth:`Compiled._as_threshold` evaluates to prove a threshold.
 _THRESHOLD_CHECK_ROWS = 1 << 16
 
-#: Seeds the state hash that picks hash-table slots (any fixed odd constant).
-_HASH_SEED = 0x9E3779B97F4A7C15
+#: The multiplier of the state hash: ⌊2^64/φ⌋, odd (so multiplying is a bijection).
+_HASH_MULTIPLIER = 0x9E3779B97F4A7C15
 
 
 class DeadEndError(HrliError):
@@ -304,16 +304,18 @@ class Compiled:
         :meth:`junction_plan`); None when it is not or checking would take too many rows."""
         n = len(atoms)
 
-        def values(true_sets: list[tuple[int, ...]]) -> BoolArray:
-            # rows where exactly the literals at the given positions of ``atoms`` hold
-            rows = np.zeros((len(true_sets), self.words), dtype=U64)
-            for r, chosen in enumerate(true_sets):
-                for i in chosen:
-                    self._set(rows[r], self.bit_of[atoms[i]])
+        bits = np.array([self.bit_of[a] for a in atoms], dtype=np.int64)
+        weights = np.left_shift(U64(1), (bits & 63).astype(U64))
+
+        def values(on: BoolArray) -> BoolArray:
+            # the junction where exactly the literals ``on[r]`` (one column per atom) hold
             if sign:  # a negated literal holds where its atom is false
-                for a in atoms:
-                    b = self.bit_of[a]
-                    rows[:, b >> 6] ^= U64(1 << (b & 63))
+                on = ~on
+            rows = np.zeros((len(on), self.words), dtype=U64)
+            for w in np.unique(bits >> 6).tolist():
+                here = (bits >> 6) == w
+                rows[:, w] = np.bitwise_or.reduce(np.where(on[:, here], weights[here], U64(0)),
+                                                  axis=1)
             ev = BatchEval(self, rows, plain=True)
             op = np.logical_and if kind == AND else np.logical_or
             out = ev.value(members[0]).copy()
@@ -321,14 +323,23 @@ class Compiled:
                 op(out, ev.value(ch), out=out)
             return out
 
-        prefix = values([tuple(range(m)) for m in range(n + 1)])
+        def subsets(size: int) -> BoolArray:
+            chosen = np.array(list(itertools.combinations(range(n), size)), dtype=np.int64)
+            on = np.zeros((len(chosen), n), dtype=bool)
+            on[np.arange(len(chosen))[:, None], chosen.reshape(len(chosen), size)] = True
+            return on
+
+        if n > _THRESHOLD_CHECK_ROWS:
+            return None
+        # row m: the first m literals hold
+        prefix = values(np.arange(n)[None, :] < np.arange(n + 1)[:, None])
         if prefix[0] or not prefix[-1]:
             return None  # constant (monotone, and true with none or false with all)
         t = int(np.argmax(prefix))
         if math.comb(n, t - 1) + math.comb(n, t) > _THRESHOLD_CHECK_ROWS:
             return None
-        below = values(list(itertools.combinations(range(n), t - 1)))
-        at = values(list(itertools.combinations(range(n), t)))
+        below = values(subsets(t - 1))
+        at = values(subsets(t))
         if below.any() or not at.all():
             return None
         words: dict[int, int] = {}
@@ -496,21 +507,17 @@ def _popcount(words: Bits) -> npt.NDArray[np.uint8]:
 
 
 def _hash(x: Bits) -> npt.NDArray[np.uint64]:
-    """A 64-bit hash per row: each word folded in through the splitmix64 finaliser.
+    """A 64-bit hash per row whose *top* bits pick a hash-table slot: multiplicative hashing.
 
-    The finaliser (Steele, Lea & Flood, *Fast splittable pseudorandom number
-    generators*, OOPSLA 2014) is a bijection with full avalanche, so
-    structured states (one-hot encodings differing in a few bits) spread over
-    the table's slots.
+    Each word is folded in and the sum multiplied by an odd constant (⌊2^64/φ⌋,
+    Knuth's "Fibonacci hashing", TAOCP vol. 3, §6.4); multiplication carries
+    every bit of a word into the top bits, and a collision costs only a probe
+    (rows are compared in full), so two passes per word beat a full mixer.
     """
-    h = np.full(len(x), U64(_HASH_SEED), dtype=U64)
-    for w in range(x.shape[1]):
+    h = x[:, 0] * U64(_HASH_MULTIPLIER)
+    for w in range(1, x.shape[1]):
         h ^= x[:, w]
-        h ^= h >> U64(30)
-        h *= U64(0xBF58476D1CE4E5B9)
-        h ^= h >> U64(27)
-        h *= U64(0x94D049BB133111EB)
-        h ^= h >> U64(31)
+        h *= U64(_HASH_MULTIPLIER)
     return h
 
 
@@ -530,9 +537,10 @@ class _Visited:
         self.store = store
         self.table: IntArray = np.full(1 << 10, -1, dtype=id_type)
 
-    def _slots(self, rows: Bits) -> IntArray:
+    def _slots(self, h: npt.NDArray[np.uint64]) -> IntArray:
+        """Home slots of hashes ``h``: their top bits."""
         bits = len(self.table).bit_length() - 1
-        return (_hash(rows) >> U64(64 - bits)).astype(np.int64)
+        return (h >> U64(64 - bits)).astype(np.int64)
 
     def _reserve(self, count: int) -> None:
         """Grow the table (and re-insert the stored states) to hold ``count`` at load ≤ 1/2.
@@ -554,7 +562,7 @@ class _Visited:
         n = self.store.n
         if not n:
             return
-        packed = self._slots(self.store.rows[:n]).astype(U64) << U64(32)
+        packed = self._slots(_hash(self.store.rows[:n])).astype(U64) << U64(32)
         packed |= np.arange(n, dtype=U64)
         packed.sort()
         home = (packed >> U64(32)).astype(np.int64)
@@ -577,7 +585,49 @@ class _Visited:
 
     def number(self, succ: Bits) -> IntArray:
         """State ids of the rows ``succ``; unseen rows are stored and numbered in order of first
-        occurrence (so the numbering is that of a FIFO breadth-first search)."""
+        occurrence (so the numbering is that of a FIFO breadth-first search).
+
+        A batch repeats many rows (a state reached from several states of
+        the batch).  They are merged first, in cache: the rows sorted by
+        (top hash bits, position) packed into one word, equal rows are
+        adjacent with their first occurrence leading.  Only the distinct
+        rows, in order of first occurrence, probe the table.  Rows that share
+        the packed hash bits but differ (a collision, checked) send the
+        batch through the table as it is.
+        """
+        n = len(succ)
+        h = _hash(succ)
+        if n < 64 or n >= 1 << 31:
+            return self._probe(succ, h)
+        # np.take / np.compress: much cheaper than fancy and boolean indexing
+        shift = U64(max(1, (n - 1).bit_length()))
+        packed = (h >> shift) << shift
+        packed |= np.arange(n, dtype=U64)
+        packed.sort()
+        pos = (packed & ((U64(1) << shift) - U64(1))).astype(np.int64)
+        top = packed >> shift
+        del packed
+        lead = np.empty(n, dtype=bool)
+        lead[0] = True
+        np.not_equal(top[1:], top[:-1], out=lead[1:])
+        ordered = np.take(_flat(succ), pos, axis=0)
+        same = ordered[1:] == ordered[:-1]
+        if same.ndim > 1:
+            same = same.all(axis=1)
+        if not (same | lead[1:]).all():  # equal packed bits, different rows: a collision
+            return self._probe(succ, h)
+        group_of = np.empty(n, dtype=np.int64)
+        group_of[pos] = np.cumsum(lead) - 1
+        is_first = np.zeros(n, dtype=bool)
+        is_first[np.compress(lead, pos)] = True  # each group's smallest position
+        firsts = np.flatnonzero(is_first)  # in order of position
+        id_of = np.empty(len(firsts), dtype=self.table.dtype)
+        id_of[np.take(group_of, firsts)] = self._probe(np.take(succ, firsts, axis=0),
+                                                       np.take(h, firsts))
+        return np.take(id_of, group_of)
+
+    def _probe(self, succ: Bits, h: npt.NDArray[np.uint64]) -> IntArray:
+        """:meth:`number` through the table, row by row (``h``: the rows' hashes)."""
         n = len(succ)
         store = self.store
         base = store.n
@@ -587,36 +637,46 @@ class _Visited:
         # The batch is staged behind the stored rows, so a slot's value v is
         # a row of the store either way: v < base a state, v ≥ base the
         # batch position v - base of a state claimed during this call.
-        rows = store.stage(succ)
-        slots = self._slots(succ)
-        found = table[slots]  # what each row's slot holds, then the slot it resolves to
+        rows = _flat(store.stage(succ))
+        mine = _flat(succ)
+        slots = self._slots(h)
+        found = np.take(table, slots)  # what each row's slot holds, then the slot it resolves to
         pending: IntArray | None = None  # None: every row (the first round)
         while True:
-            held = found if pending is None else table[slots[pending]]
-            free = held == -1
-            if free.any():
+            at = slots if pending is None else np.take(slots, pending)
+            held = found if pending is None else np.take(table, at)
+            free = np.flatnonzero(held == -1)
+            if len(free):
                 # claim: one of the rows contending for a free slot wins it
-                at = slots[free] if pending is None else slots[pending[free]]
-                table[at] = (np.flatnonzero(free) if pending is None else pending[free]) + base
-                held[free] = table[at]
+                claimed = np.take(at, free)
+                table[claimed] = (free if pending is None else np.take(pending, free)) + base
+                held[free] = np.take(table, claimed)
             if pending is not None:
                 found[pending] = held
-            mine = succ if pending is None else succ[pending]
-            differ = (rows[held] != mine).any(axis=1)
-            pending = np.flatnonzero(differ) if pending is None else pending[differ]
+            differ = np.take(rows, held, axis=0) != \
+                (mine if pending is None else np.take(mine, pending, axis=0))
+            if differ.ndim > 1:
+                differ = differ.any(axis=1)
+            left = np.flatnonzero(differ)
+            pending = left if pending is None else np.take(pending, left)
             if not len(pending):
                 break
-            slots[pending] = (slots[pending] + 1) & mask  # linear probing: the next slot
+            slots[pending] = (np.take(slots, pending) + 1) & mask  # linear probing: next slot
         new = np.flatnonzero(found >= base)
         if len(new):
-            new_slots = slots[new]
+            new_slots = np.take(slots, new)
             # the first position of each new state: the smallest claim
             np.minimum.at(table, new_slots, (new + base).astype(table.dtype))
-            first = new[table[new_slots] == new + base]
-            table[slots[first]] = np.arange(base, base + len(first), dtype=table.dtype)
-            store.extend(succ[first])
-            found[new] = table[new_slots]
+            first = np.compress(np.take(table, new_slots) == new + base, new)
+            table[np.take(slots, first)] = np.arange(base, base + len(first), dtype=table.dtype)
+            store.extend(np.take(succ, first, axis=0))
+            found[new] = np.take(table, new_slots)
         return found
+
+
+def _flat(rows: Bits) -> Bits:
+    """One-word rows as a 1-D view (cheaper to gather and compare), others as they are."""
+    return rows[:, 0] if rows.shape[1] == 1 else rows
 
 
 class _Store:
@@ -692,29 +752,29 @@ def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
             continue
         rows: IntArray | None = None if fact < 0 else np.flatnonzero(ev.bit(fact))
         if group.narrow:
-            sub = x if rows is None else x[rows]
+            sub = x if rows is None else np.take(x, rows, axis=0)
             keep = ((sub & group.common_care) == group.common_pos).all(axis=1)
             if group.common_residual != TRUE:
                 value = ev.value(group.common_residual)
-                keep &= value if rows is None else value[rows]
+                keep &= value if rows is None else np.take(value, rows)
             kept = np.flatnonzero(keep)
-            rows = kept if rows is None else rows[kept]
+            rows = kept if rows is None else np.take(rows, kept)
         if rows is not None and not len(rows):
             continue
-        keys.append(_applicable(ev, group, x if rows is None else x[rows], rows, n_actions))
+        keys.append(_applicable(ev, group, x if rows is None else np.take(x, rows, axis=0),
+                                rows, n_actions))
     if compiled.singles is not None:
         keys.append(_applicable_singles(ev, compiled, x, n_actions))
     if keys:
         key = np.concatenate(keys) if len(keys) > 1 else keys[0]
         if len(keys) > 1 or compiled.singles is not None:
             key.sort()
-        src = key // n_actions
-        act = key - src * n_actions
+        src, act = np.divmod(key, n_actions)
     else:
         src = np.empty(0, dtype=np.int64)
         act = np.empty(0, dtype=np.int64)
-    base = x[src]
     if compiled.conditional:
+        base = np.take(x, src, axis=0)
         deletes = compiled.delete[act]
         adds = compiled.add[act]
         by_action = np.argsort(act, kind="stable")
@@ -730,8 +790,10 @@ def successors(compiled: Compiled, x: Bits) -> tuple[IntArray, IntArray, Bits]:
                 deletes[on] |= cdel
         # add-after-delete: an atom both deleted and added is true afterwards
         succ = (base & ~deletes) | adds
-    else:
-        succ = (base & compiled.keep[act]) | compiled.add[act]
+    else:  # np.take: much cheaper than fancy indexing
+        succ = np.take(x, src, axis=0)
+        succ &= np.take(compiled.keep, act, axis=0)
+        succ |= np.take(compiled.add, act, axis=0)
     return src, act, succ
 
 
@@ -747,10 +809,10 @@ def _applicable(ev: BatchEval, group: _Group, sub: Bits, rows: IntArray | None,
         col = ok[:, j]
         if col.any():
             value = ev.value(node)
-            ok[:, j] = col & (value if rows is None else value[rows])
+            ok[:, j] = col & (value if rows is None else np.take(value, rows))
     flat = np.flatnonzero(ok)  # row-major, as np.nonzero, but cheaper for 2-D
     r, g = np.divmod(flat, ok.shape[1])
-    return (r if rows is None else rows[r]) * n_actions + group.ids[g]
+    return (r if rows is None else np.take(rows, r)) * n_actions + np.take(group.ids, g)
 
 
 def _applicable_singles(ev: BatchEval, c: Compiled, x: Bits, n_actions: int) -> IntArray:
@@ -769,30 +831,30 @@ def _applicable_singles(ev: BatchEval, c: Compiled, x: Bits, n_actions: int) -> 
     for word, mask in c.single_masks:
         vals = x[:, word] & mask
         rows = np.flatnonzero(vals)
-        vals = vals[rows]
+        vals = np.take(vals, rows)
         while len(rows):
             low = vals & (~vals + U64(1))  # the lowest set bit, two's complement
             bit = np.frexp(low.astype(np.float64))[1] - 1  # exact: a power of two
             rs.append(rows)
-            js.append(c.single_of_bit[bit + 64 * word])
+            js.append(np.take(c.single_of_bit, bit + 64 * word))
             vals ^= low
             left = np.flatnonzero(vals)
-            rows = rows[left]
-            vals = vals[left]
+            rows = np.take(rows, left)
+            vals = np.take(vals, left)
     if not rs:
         return np.empty(0, dtype=np.int64)
     r = np.concatenate(rs)
     j = np.concatenate(js)
-    if x.shape[1] == 1:
-        ok = (x[:, 0][r] & singles.care[:, 0][j]) == singles.pos[:, 0][j]
-    else:
-        ok = ((x[r] & singles.care[j]) == singles.pos[j]).all(axis=1)
+    ok = (_flat(np.take(x, r, axis=0)) & _flat(np.take(singles.care, j, axis=0))) == \
+        _flat(np.take(singles.pos, j, axis=0))
+    if ok.ndim > 1:
+        ok = ok.all(axis=1)
     if singles.residual:
-        node_of = singles.residual_of[j]
-        for node in np.unique(node_of[ok & (node_of >= 0)]).tolist():
+        node_of = np.take(singles.residual_of, j)
+        for node in np.unique(np.compress(ok & (node_of >= 0), node_of)).tolist():
             on = np.flatnonzero(ok & (node_of == node))
-            ok[on] = ev.value(node)[r[on]]
-    return r[ok] * n_actions + singles.ids[j[ok]]
+            ok[on] = np.take(ev.value(node), np.take(r, on))
+    return np.compress(ok, r) * n_actions + np.take(singles.ids, np.compress(ok, j))
 
 
 def explore(
@@ -870,7 +932,7 @@ def _explore(
             end = min(store.n, head + max(64, min(limit, room)))
             x = store.rows[head:end]
             src, act, succ = successors(c, x)
-            degree = np.bincount(src, minlength=len(x)).astype(np.int64)
+            degree = np.bincount(src, minlength=len(x))
             stuck = np.flatnonzero(degree == 0)
             if len(stuck):
                 dead_ends += len(stuck)
@@ -897,7 +959,7 @@ def _explore(
                     src, act, succ = src[order], act[order], succ[order]
                     degree[stuck] = 1
             ids = visited.number(succ)
-            targets.append(ids.astype(state_type))
+            targets.append(ids.astype(state_type, copy=False))
             actions.append(act.astype(action_type))
             degrees.append(degree)
             n_edges += len(ids)

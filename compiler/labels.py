@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from hrli.compiler import model as m
 from hrli.compiler.explore import BatchEval, Compiled
-from hrli.compiler.ground_formula import FALSE, TRUE
+from hrli.compiler.ground_formula import FALSE, LIT, TRUE
 from hrli.errors import TaskError
 
 BoolArray = npt.NDArray[np.bool_]
@@ -196,7 +196,26 @@ class _Program:
         self._index: dict[tuple[Any, ...], int] = {}
         self._lowered: dict[int, int] = {}
         self._keep: list[LExpr] = []  # the lowered expressions, alive so their ids stay unique
-        self.roots = [self._lower(e) for e in expressions]
+        roots = [self._lower(e) for e in expressions]
+        # Only what the propositions read is evaluated: lowering makes the
+        # parts of a junction before folding it (a binding's `a -> b` whose
+        # `a` turns out false), and the inner ∧ of `a ∧ b ∧ c` before the
+        # flat one.  Keep the live operations, renumbered in order.
+        live = [False] * len(self.ops)
+        for r in roots:
+            live[r] = True
+        for i in range(len(self.ops) - 1, -1, -1):
+            if live[i]:
+                for child in _operands(self.ops[i]):
+                    live[child] = True
+        renumber: dict[int, int] = {}
+        kept: list[tuple[Any, ...]] = []
+        for i, op in enumerate(self.ops):
+            if live[i]:
+                renumber[i] = len(kept)
+                kept.append(_renumbered(op, renumber))
+        self.ops = kept
+        self.roots = [renumber[r] for r in roots]
         # the last operation reading each value: it can be dropped after that one
         self.last_use = list(range(len(self.ops)))
         for i, op in enumerate(self.ops):
@@ -265,19 +284,149 @@ class _Program:
             return self._op(("const", False))
         return self._op((expr.op, tuple(parts)))
 
-    def run(self, ev: BatchEval, out: BoolArray) -> None:
-        """Evaluate on ``ev``'s batch; column ``k`` of ``out`` gets proposition ``k``."""
-        values: dict[int, BoolArray] = {}
+    def run(self, compiled: Compiled, x: npt.NDArray[np.uint64], out: BoolArray) -> None:
+        """Evaluate on the state rows ``x``; column ``k`` of ``out`` gets proposition ``k``.
+
+        Values are bit-packed, 64 states to a word (:class:`_Packed`), so an
+        operation costs a 64th of one on Boolean columns; counts are added in
+        bit-sliced binary.
+        """
+        packed = _Packed(compiled, x)
+        values: dict[int, Words] = {}
         columns: dict[int, list[int]] = {}
         for k, r in enumerate(self.roots):
             columns.setdefault(r, []).append(k)
         for i, op in enumerate(self.ops):
-            values[i] = _apply(op, values, ev)
+            values[i] = packed.apply(op, values)
             for k in columns.get(i, ()):
-                out[:, k] = values[i]
+                out[:, k] = packed.unpack(values[i])
             for child in set(_operands(op)):  # an operand may occur twice (x ⊕ x)
                 if self.last_use[child] == i:
                     del values[child]
+
+
+Words = npt.NDArray[np.uint64]
+
+
+class _Packed:
+    """Operations on bit-packed state columns: bit ``r % 64`` of word ``r // 64`` is row ``r``."""
+
+    def __init__(self, compiled: Compiled, x: npt.NDArray[np.uint64]) -> None:
+        self.c = compiled
+        self.x = x
+        self.n = len(x)
+        self.w = (self.n + 63) // 64
+        self._ev: BatchEval | None = None
+        self._bits: dict[int, Words] = {}
+
+    def bit(self, b: int) -> Words:
+        """State bit ``b`` as a packed column (cached)."""
+        found = self._bits.get(b)
+        if found is None:
+            column = (self.x[:, b >> 6] >> np.uint64(b & 63)).astype(np.uint8) & np.uint8(1)
+            found = self._bits[b] = self.pack(column)
+        return found
+
+    def pack(self, column: npt.NDArray[Any]) -> Words:
+        """A Boolean (or 0/1) column, packed."""
+        out = np.zeros(8 * self.w, dtype=np.uint8)
+        raw = np.packbits(column, bitorder="little")
+        out[: len(raw)] = raw
+        return out.view(np.uint64)
+
+    def unpack(self, words: Words) -> BoolArray:
+        """A packed column as Booleans (the padding bits dropped)."""
+        return np.unpackbits(words.view(np.uint8), count=self.n, bitorder="little").view(bool)
+
+    def const(self, value: bool) -> Words:
+        """A constant column."""
+        return np.full(self.w, ~np.uint64(0) if value else np.uint64(0), dtype=np.uint64)
+
+    def leaf(self, node: int) -> Words:
+        """Formula-DAG node ``node``: a fluent literal read off the bits, else evaluated."""
+        f = self.c.formulas
+        if f.kind[node] == LIT:
+            atom, neg = f.data[node]
+            b = self.c.bit_of.get(atom)
+            if b is not None:
+                column = self.bit(b)
+                return ~column if neg else column.copy()
+        if self._ev is None:
+            self._ev = BatchEval(self.c, self.x)
+        return self.pack(self._ev.value(node))
+
+    def apply(self, op: tuple[Any, ...], values: dict[int, Words]) -> Words:
+        """One operation of a :class:`_Program` (never modifying an operand in place)."""
+        kind = op[0]
+        if kind == "node":
+            return self.leaf(op[1])
+        if kind == "const":
+            return self.const(bool(op[1]))
+        if kind == "not":
+            return ~values[op[1]]
+        if kind == "count":
+            return self.compare([values[p] for p in op[3]], op[1], op[2])
+        parts = op[1]
+        if len(parts) == 1:
+            return values[parts[0]].copy()
+        ufunc = {"and": np.bitwise_and, "or": np.bitwise_or, "xor": np.bitwise_xor,
+                 "iff": np.bitwise_xor}[kind]
+        out = ufunc(values[parts[0]], values[parts[1]])
+        if kind == "iff":  # a ↔ b = ¬(a ⊕ b), folded from the left
+            np.invert(out, out=out)
+        for p in parts[2:]:
+            ufunc(out, values[p], out=out)
+            if kind == "iff":
+                np.invert(out, out=out)
+        return out
+
+    def compare(self, parts: list[Words], op: str, bound: int) -> Words:
+        """``#true(parts) op bound`` per row: a bit-sliced ripple-carry count, then a comparison
+        with the constant from the most significant bit down."""
+        planes: list[Words] = []  # planes[k]: bit k of each row's count
+        for p in parts:
+            carry = p
+            for k in range(len(planes)):
+                planes[k], carry = planes[k] ^ carry, planes[k] & carry
+            planes.append(carry)  # a new top plane (mostly zero until the count reaches it)
+            while len(planes) > 1 and len(planes) > len(parts).bit_length():
+                planes.pop()
+        top = len(planes)
+        if bound < 0:
+            greater, equal = self.const(True), self.const(False)
+        elif bound >= 1 << top:
+            greater, equal = self.const(False), self.const(False)
+        else:
+            greater, equal = self.const(False), self.const(True)
+            for k in range(top - 1, -1, -1):
+                if (bound >> k) & 1:
+                    equal = equal & planes[k]
+                else:
+                    greater = greater | (equal & planes[k])
+                    equal = equal & ~planes[k]
+        if op == ">":
+            return greater
+        if op in ("=", "=="):
+            return equal
+        if op == ">=":
+            return greater | equal
+        if op == "<":
+            return ~(greater | equal)
+        if op == "<=":
+            return ~greater
+        return ~equal  # "!="
+
+
+def _renumbered(op: tuple[Any, ...], renumber: dict[int, int]) -> tuple[Any, ...]:
+    """``op`` with its operands renumbered."""
+    kind = op[0]
+    if kind in ("node", "const"):
+        return op
+    if kind == "not":
+        return (kind, renumber[op[1]])
+    if kind == "count":
+        return (kind, op[1], op[2], tuple(renumber[p] for p in op[3]))
+    return (kind, tuple(renumber[p] for p in op[1]))
 
 
 def _operands(op: tuple[Any, ...]) -> tuple[int, ...]:
@@ -291,37 +440,11 @@ def _operands(op: tuple[Any, ...]) -> tuple[int, ...]:
     return tuple(op[1])
 
 
-def _apply(op: tuple[Any, ...], values: dict[int, BoolArray], ev: BatchEval) -> BoolArray:
-    """One operation on the batch (never modifying an operand in place)."""
-    kind = op[0]
-    if kind == "node":
-        return ev.value(op[1])
-    if kind == "const":
-        return np.full(ev.n, bool(op[1]), dtype=bool)
-    if kind == "not":
-        return ~values[op[1]]
-    if kind == "count":
-        parts = op[3]
-        total = np.zeros(ev.n, dtype=np.int16 if len(parts) < 2**15 else np.int64)
-        for p in parts:
-            total += values[p]
-        return np.asarray(_COMPARE[op[1]](total, op[2]), dtype=bool)
-    parts = op[1]
-    out = values[parts[0]].copy() if len(parts) == 1 else None
-    ufunc = {"and": np.logical_and, "or": np.logical_or, "xor": np.logical_xor,
-             "iff": np.equal}[kind]
-    if out is None:
-        out = ufunc(values[parts[0]], values[parts[1]])
-        for p in parts[2:]:
-            ufunc(out, values[p], out=out)
-    return out
-
-
 def label_states(
     compiled: Compiled,
     bits: npt.NDArray[np.uint64],
     expressions: list[LExpr],
-    batch: int = 1 << 18,
+    batch: int = 1 << 16,
 ) -> BoolArray:
     """``labels[s, k]``: proposition ``k`` in state ``s`` (rows of ``bits``).
 
@@ -334,5 +457,5 @@ def label_states(
         return labels
     program = _Program(expressions)
     for lo in range(0, n, batch):
-        program.run(BatchEval(compiled, bits[lo : lo + batch]), labels[lo : lo + batch])
+        program.run(compiled, bits[lo : lo + batch], labels[lo : lo + batch])
     return labels

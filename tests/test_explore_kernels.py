@@ -11,8 +11,16 @@ import numpy as np
 import pytest
 
 from hrli.compiler import model as m
-from hrli.compiler.explore import BatchEval, Compiled, _Store, _Visited, successors
+from hrli.compiler.explore import (
+    _HASH_MULTIPLIER,
+    BatchEval,
+    Compiled,
+    _Store,
+    _Visited,
+    successors,
+)
 from hrli.compiler.ground import build_state_graph, explore_classical
+from hrli.compiler.labels import LabelCompiler, label_states
 from hrli.compiler.pddl import parse_domain, parse_problem
 from hrli.compiler.reachability import ground
 from hrli.compiler.reference import reference_explore
@@ -121,46 +129,20 @@ def test_counting_classical_matches_reference() -> None:
             == ref.edges[s]
 
 
-# The four (junction, sign) pairs again, over pairs, for a grid of objects wide
-# enough that the fluents span two state words.
-WIDE_DOMAIN = """
-(define (domain wide)
-  (:requirements :adl)
-  (:types obj)
-  (:predicates (on ?x - obj))
-  (:action switch-on :parameters (?x - obj)
-    :precondition (not (on ?x)) :effect (on ?x))
-  (:action fewer-than-two-on :parameters ()
-    :precondition (not (exists (?x ?y - obj) (and (on ?x) (on ?y) (not (= ?x ?y)))))
-    :effect (and))
-  (:action two-on :parameters ()
-    :precondition (exists (?x ?y - obj) (and (on ?x) (on ?y) (not (= ?x ?y))))
-    :effect (and))
-  (:action fewer-than-two-off :parameters ()
-    :precondition (forall (?x ?y - obj) (or (= ?x ?y) (on ?x) (on ?y)))
-    :effect (and))
-  (:action two-off :parameters ()
-    :precondition (exists (?x ?y - obj)
-                    (and (not (on ?x)) (not (on ?y)) (not (= ?x ?y))))
-    :effect (and)))
-"""
-
-
 def test_threshold_over_several_words_matches_formula() -> None:
-    """70 fluents span two state words; "two distinct on" is C(70, 2) = 2,415 clauses."""
+    """70 fluents span two state words."""
     objects = " ".join(f"o{i}" for i in range(70))
-    domain = parse_domain(WIDE_DOMAIN)
-    problem = parse_problem(f"(define (problem p) (:domain wide) (:objects {objects} - obj) "
-                            "(:init) (:goal (and)))")
+    domain = parse_domain(COUNTING_DOMAIN)
+    problem = parse_problem(COUNTING_PROBLEM.replace("o1 o2 o3 o4 o5", objects))
     compiled = Compiled(ground(domain, problem), None)
     assert compiled.words == 2
-    nodes = [_residual(compiled, s) for s in ("fewer-than-two-on", "two-on",
+    nodes = [_residual(compiled, s) for s in ("fewer-than-three-on", "two-on",
                                                "fewer-than-two-off", "two-off")]
     rng = np.random.default_rng(7)
     rows = np.zeros((120, 2), dtype=np.uint64)
     for i in range(len(rows)):
-        # popcounts around every bound: 0-3 bits on, or 0-3 bits off
-        k = int(rng.integers(0, 4))
+        # popcounts around every bound: 0-4 bits on, or 0-4 bits off
+        k = int(rng.integers(0, 5))
         on = rng.choice(70, size=k, replace=False)
         bits = set(on.tolist()) if i % 2 else set(range(70)) - set(on.tolist())
         for b in bits:
@@ -301,3 +283,43 @@ def test_successors_of_arbitrary_rows_match_the_preconditions(two_player: bool) 
             want &= compiled.keep[k]
             want |= compiled.add[k]
             assert (succ[e] == want).all()
+
+
+@pytest.mark.parametrize("op", ["<", "<=", "=", "==", "!=", ">=", ">"])
+def test_label_counts_and_chains_match_plain_evaluation(op: str) -> None:
+    """Bit-sliced counts for every comparison and bound (below 0 to past the number of parts),
+    and ⊕ / ↔ chains of three, against counting the states' bits in Python."""
+    domain = parse_domain(COUNTING_DOMAIN)
+    objects = " ".join(f"o{i}" for i in range(9))  # 9 parts: counts need four bit planes
+    problem = parse_problem(COUNTING_PROBLEM.replace("o1 o2 o3 o4 o5", objects))
+    compiled = Compiled(ground(domain, problem), None)
+    labeller = LabelCompiler(compiled, domain, None)
+    on = [m.TAtom("on", (f"o{i}",)) for i in range(9)]
+    formulas = [m.TCount("x", "obj", m.TAtom("on", ("x",)), op, bound) for bound in range(-1, 11)]
+    formulas.append(m.TBinary("xor", m.TBinary("xor", on[0], on[1]), on[2]))
+    formulas.append(m.TBinary("<->", m.TBinary("<->", on[0], on[1]), on[2]))
+    expressions = [labeller.compile(f) for f in formulas]
+    rng = np.random.default_rng(11)
+    n = 1000  # not a multiple of 64: the padding bits must not leak
+    bits = rng.integers(0, 2**9, size=(n, 1), dtype=np.uint64)
+    index = [compiled.bit_of[compiled.task.atoms.ids[("on", (f"o{i}",))]] for i in range(9)]
+    truth = np.array([[(int(b) >> i) & 1 for i in index] for b in bits[:, 0]], dtype=bool)
+    labels = label_states(compiled, bits, expressions, batch=384)
+    compare = {"<": np.less, "<=": np.less_equal, "=": np.equal, "==": np.equal,
+               "!=": np.not_equal, ">=": np.greater_equal, ">": np.greater}[op]
+    count = truth.sum(axis=1)
+    for k, bound in enumerate(range(-1, 11)):
+        assert (labels[:, k] == compare(count, bound)).all(), bound
+    assert (labels[:, -2] == (truth[:, 0] ^ truth[:, 1] ^ truth[:, 2])).all()
+    assert (labels[:, -1] == ((truth[:, 0] == truth[:, 1]) == truth[:, 2])).all()
+
+
+def test_visited_survives_rows_with_equal_hash_bits() -> None:
+    """0 and the multiplier's inverse hash to 0 and 1: equal in every top bit, so a batch of
+    them merges by hash, finds the rows differ, and numbers them through the table."""
+    inverse = pow(_HASH_MULTIPLIER, -1, 2**64)
+    store = _Store(1)
+    visited = _Visited(store, np.int32)
+    batch = np.array([[inverse], [0], [5], [inverse], [0]] * 20, dtype=np.uint64)
+    assert visited.number(batch).tolist() == [0, 1, 2, 0, 1] * 20
+    assert store.rows[: store.n, 0].tolist() == [inverse, 0, 5]
