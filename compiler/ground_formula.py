@@ -357,6 +357,12 @@ class Instantiator:
     free variables is expanded once for the whole task.
     """
 
+    #: Whether counting quantifiers are grounded as thresholds (see
+    #: :meth:`_counting`); off, every quantifier is expanded assignment by
+    #: assignment (tests/test_ground_counting.py and bench/symbolic_ground.py
+    #: compare the two).
+    count_thresholds = True
+
     def __init__(
         self,
         atoms: AtomTable,
@@ -374,10 +380,6 @@ class Instantiator:
         self._memo: dict[tuple[int, tuple[str, ...]], int] = {}
         self._keep: list[NF] = []  # keeps memo keys' objects alive (ids stay valid)
         self.budget = GroundingBudget()
-        #: Whether counting quantifiers are grounded as thresholds (see
-        #: :meth:`_counting`); off, every quantifier is expanded assignment
-        #: by assignment (the tests compare the two).
-        self.count_thresholds = True
         self._counted: dict[int, NF | None] = {}
 
     def domain_of(self, types: tuple[str, ...]) -> tuple[str, ...]:
