@@ -29,10 +29,32 @@ from typing import Any
 BDD = Any  # a ``spot.buddy.bdd``; the binding has no type stubs
 
 
+#: BuDDy's node table grows by at most this many nodes at a time (BuDDy's own
+#: limit, as Spot leaves it, is 524,288) ...
+NODE_TABLE_STEP = 8_000_000
+#: ... whenever fewer than this percentage of its nodes are free after a
+#: garbage collection (BuDDy's default is 20).
+MIN_FREE_NODES = 50
+
+
 def _buddy() -> Any:
     from spot import buddy
 
     return buddy
+
+
+def _tune(buddy: Any) -> None:
+    """Let BuDDy's node table grow in large steps.
+
+    Every garbage collection empties BuDDy's operation caches, and the
+    symbolic solver's sets have 10⁵–10⁶ nodes: with BuDDy's defaults the
+    table grows in small steps, collecting (and losing the caches) often.
+    Measured on the 7×7 gridworld's solve: 20–25 % fewer CPU seconds, for a
+    peak of 253 MB instead of 165 MB.  The settings are BuDDy's, one per
+    process, so they apply to Spot's BDDs too (which are small).
+    """
+    buddy.bdd_setmaxincrease(NODE_TABLE_STEP)
+    buddy.bdd_setminfreenodes(MIN_FREE_NODES)
 
 
 class BddManager:
@@ -44,6 +66,7 @@ class BddManager:
 
     def __init__(self, names: Sequence[str]) -> None:
         self.b = _buddy()
+        _tune(self.b)
         self.true: BDD = self.b.bddtrue
         self.false: BDD = self.b.bddfalse
         self.names: tuple[str, ...] = ()
@@ -140,6 +163,10 @@ class BddManager:
         if literals == self.true:
             return u
         return self.b.bdd_appex(u, literals, self.b.bddop_and, variables)
+
+    def intersects(self, u: BDD, v: BDD) -> bool:
+        """Whether ``u ∧ v`` is satisfiable, without building ``u ∧ v``."""
+        return bool(self.b.bdd_have_common_assignment(u, v))
 
     def iff(self, u: BDD, v: BDD) -> BDD:
         """``u ↔ v``."""
@@ -299,3 +326,87 @@ class BddManager:
             return ids[k]
 
         return rows, [node_id(r) for r in roots]
+
+    def node_arrays(self, roots: Sequence[BDD]) -> tuple[Any, Any, Any, list[int]]:
+        """The nodes below ``roots`` as arrays ``level, low, high`` (numpy, int64), children first,
+        in a numbering that depends only on the functions stored.
+
+        Row ``i`` is node id ``i + 2`` (0 is false, 1 is true).  Nodes are numbered level by
+        level from the bottom of the order, and inside a level by their (low, high) ids; since a
+        BDD node is unique given its level and children, the numbering is canonical: equal sets
+        of functions give equal tables, whatever else the process did before.  Returns the
+        arrays and each root's id.
+
+        The walk over the nodes is BuDDy's own ``bdd_fnsave``, one call per distinct root into
+        a temporary directory; the files name nodes by BuDDy's internal indices, which are
+        shared by all roots, so the union is a numpy ``unique``.  (A walk in Python costs a
+        few microseconds per node, too slow for the millions of nodes of large games.)
+        """
+        import os
+        import tempfile
+
+        import numpy as np
+
+        b = self.b
+        false_id, true_id = self.false.id(), self.true.id()
+        distinct: dict[int, BDD] = {}
+        for r in roots:
+            distinct.setdefault(r.id(), r)
+        internal = [k for k in distinct if k not in (false_id, true_id)]
+        chunks: list[Any] = []
+        with tempfile.TemporaryDirectory(prefix="hrli-bdd-") as tmp:
+            for i, key in enumerate(internal):
+                name = os.path.join(tmp, f"{i}.bdd")
+                if int(b.bdd_fnsave(name, distinct[key])) != 0:
+                    raise OSError(f"BuDDy could not write {name}")
+                with open(name, "rb") as fh:
+                    fh.readline()  # "nodes varnum"
+                    fh.readline()  # the variable order
+                    chunks.append(np.fromstring(fh.read(), dtype=np.int64, sep=" "))
+                os.unlink(name)
+        table = np.concatenate(chunks).reshape(-1, 4) if chunks else np.zeros((0, 4), np.int64)
+        uid, first = np.unique(table[:, 0], return_index=True)
+        rows = table[first]
+        n = len(uid)
+        var_position = np.full(int(rows[:, 1].max(initial=0)) + 1, -1, dtype=np.int64)
+        for var, pos in self._position.items():
+            if var < len(var_position):
+                var_position[var] = pos
+        level = var_position[rows[:, 1]]
+        if (level < 0).any():
+            raise ValueError("a stored BDD has a variable of another manager")
+
+        def index(children: Any) -> Any:  # row index of a child, -1 for a constant
+            k = np.searchsorted(uid, children)
+            k[children <= 1] = -1
+            return k
+
+        lo_idx, hi_idx = index(rows[:, 2]), index(rows[:, 3])
+        new_id = np.zeros(n, dtype=np.int64)
+        out_level = np.empty(n, dtype=np.int64)
+        out_low = np.empty(n, dtype=np.int64)
+        out_high = np.empty(n, dtype=np.int64)
+        by_level = np.argsort(-level, kind="stable")
+        bounds = np.flatnonzero(np.diff(level[by_level])) + 1
+        nxt = 2
+        for group in np.split(by_level, bounds) if n else []:
+            lo = np.where(lo_idx[group] < 0, rows[group, 2], new_id[lo_idx[group]])
+            hi = np.where(hi_idx[group] < 0, rows[group, 3], new_id[hi_idx[group]])
+            order = np.lexsort((hi, lo))
+            g = group[order]
+            ids = np.arange(nxt, nxt + len(g))
+            new_id[g] = ids
+            out_level[ids - 2] = level[g]
+            out_low[ids - 2] = lo[order]
+            out_high[ids - 2] = hi[order]
+            nxt += len(g)
+
+        def root_id(r: BDD) -> int:
+            k = r.id()
+            if k == false_id:
+                return 0
+            if k == true_id:
+                return 1
+            return int(new_id[int(np.searchsorted(uid, k))])
+
+        return out_level, out_low, out_high, [root_id(r) for r in roots]
