@@ -157,12 +157,17 @@ class BddManager:
     def cofactor(self, u: BDD, literals: BDD, variables: BDD) -> BDD:
         """The cofactor of ``u`` by a conjunction of ``literals`` over ``variables``.
 
-        As ``∃variables. u ∧ literals`` (one relational product): BuDDy's own
-        ``bdd_restrict`` measured 8 ms a call here against 0.3 ms for this.
+        By BuDDy's ``bdd_constrain`` (Coudert and Madre's generalised
+        cofactor), which is the ordinary cofactor when its second argument is
+        a cube, as ``literals`` is.  Measured on the 6×6 gridworld's template
+        sets: 2.2× faster than ``∃variables. u ∧ literals`` (one relational
+        product), which was itself faster than BuDDy's ``bdd_restrict`` (8 ms a
+        call against 0.3 ms).  ``variables`` (the support of ``literals``) is
+        kept for callers that have it.
         """
         if literals == self.true:
             return u
-        return self.b.bdd_appex(u, literals, self.b.bddop_and, variables)
+        return self.b.bdd_constrain(u, literals)
 
     def intersects(self, u: BDD, v: BDD) -> bool:
         """Whether ``u ∧ v`` is satisfiable, without building ``u ∧ v``."""
