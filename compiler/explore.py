@@ -66,6 +66,8 @@ DEAD_END_MODES = ("wait", "error", "lose")
 
 #: The most assignments :meth:`Compiled._as_threshold` evaluates to prove a threshold.
 _THRESHOLD_CHECK_ROWS = 1 << 16
+#: The most atoms a threshold may count (beyond, C(n, 2) alone exceeds the rows above).
+_THRESHOLD_MAX_ATOMS = 2048
 
 #: The multiplier of the state hash: ⌊2^64/φ⌋, odd (so multiplying is a bijection).
 _HASH_MULTIPLIER = 0x9E3779B97F4A7C15
@@ -329,7 +331,7 @@ class Compiled:
             on[np.arange(len(chosen))[:, None], chosen.reshape(len(chosen), size)] = True
             return on
 
-        if n > _THRESHOLD_CHECK_ROWS:
+        if n > _THRESHOLD_MAX_ATOMS:  # the prefix rows alone would be n² bits
             return None
         # row m: the first m literals hold
         prefix = values(np.arange(n)[None, :] < np.arange(n + 1)[:, None])

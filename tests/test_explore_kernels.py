@@ -323,3 +323,20 @@ def test_visited_survives_rows_with_equal_hash_bits() -> None:
     batch = np.array([[inverse], [0], [5], [inverse], [0]] * 20, dtype=np.uint64)
     assert visited.number(batch).tolist() == [0, 1, 2, 0, 1] * 20
     assert store.rows[: store.n, 0].tolist() == [inverse, 0, 5]
+
+
+def test_thresholds_over_too_many_atoms_are_evaluated_as_formulas(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Proving a threshold over n atoms takes n² bits of prefix rows: beyond the cap the
+    junction is evaluated node by node, with the same values."""
+    import hrli.compiler.explore as explore_module
+
+    monkeypatch.setattr(explore_module, "_THRESHOLD_MAX_ATOMS", 4)  # the domain has 5 objects
+    domain, problem, _ = _counting()
+    compiled = Compiled(ground(domain, problem), None)
+    node = _residual(compiled, "fewer-than-three-on")
+    assert compiled.junction_plan(node)[0] == ()
+    rows = np.arange(32, dtype=np.uint64)[:, None]  # every on/off pattern of the 5 fluents
+    got = BatchEval(compiled, rows).value(node)
+    assert got.tolist() == [bin(r).count("1") < 3 for r in range(32)]
