@@ -564,19 +564,23 @@ class _Visited:
         n = self.store.n
         if not n:
             return
-        packed = self._slots(_hash(self.store.rows[:n])).astype(U64) << U64(32)
+        # in place where it can be: these arrays have a word per stored state
+        packed = _hash(self.store.rows[:n])
+        packed >>= U64(64 - (size.bit_length() - 1))  # the home slot
+        packed <<= U64(32)
         packed |= np.arange(n, dtype=U64)
         packed.sort()
-        home = (packed >> U64(32)).astype(np.int64)
         ids = (packed & U64(0xFFFFFFFF)).astype(table.dtype)
-        del packed
+        packed >>= U64(32)
+        home = packed.view(np.int64)  # below 2^32: the same value
         rank = np.arange(n, dtype=np.int64)
         home -= rank
         np.maximum.accumulate(home, out=home)
         home += rank
-        inside = home < size
-        table[home[inside]] = ids[inside]
-        ids = ids[~inside]
+        del rank
+        wrapped = int(np.searchsorted(home, size))  # home is ascending now
+        table[home[:wrapped]] = ids[:wrapped]
+        ids = ids[wrapped:]
         slots = np.zeros(len(ids), dtype=np.int64)  # wrapped: probe on from slot 0
         while len(ids):
             free = table[slots] == -1

@@ -340,3 +340,18 @@ def test_thresholds_over_too_many_atoms_are_evaluated_as_formulas(
     rows = np.arange(32, dtype=np.uint64)[:, None]  # every on/off pattern of the 5 fluents
     got = BatchEval(compiled, rows).value(node)
     assert got.tolist() == [bin(r).count("1") < 3 for r in range(32)]
+
+
+def test_visited_wraps_around_the_end_of_the_table() -> None:
+    """Rows whose hashes are 2^64 - k all have the last slot as home: they fill it and wrap
+    to the front, both when probed and when the growing table re-inserts them."""
+    inverse = pow(_HASH_MULTIPLIER, -1, 2**64)
+    crowd = np.array([[(inverse * (2**64 - k)) % 2**64] for k in range(1, 41)],
+                     dtype=np.uint64)
+    store = _Store(1)
+    visited = _Visited(store, np.int32)
+    assert visited.number(crowd).tolist() == list(range(40))
+    assert visited.number(crowd[::-1]).tolist() == list(range(39, -1, -1))
+    visited._reserve(4 * len(visited.table))  # re-inserted in home order, wrapping again
+    assert visited.number(crowd).tolist() == list(range(40))
+    assert visited.number(np.array([[7], [8]], dtype=np.uint64)).tolist() == [40, 41]
