@@ -48,6 +48,19 @@ def cooperative_buchi(arena: Arena, mask: BoolArray, target: BoolArray) -> BoolA
     good = target & mask
     if not good.any():
         return np.zeros(arena.n, dtype=bool)
+    # First the cheap case (one backward search, no SCCs): if every target
+    # reaches a target again by a path of one edge or more, a play can go
+    # from target to target for ever, so the region is everything that
+    # reaches a target (the first step of the Emerson-Lei fixpoint is then
+    # its last).  On the gridworlds this is the whole game.
+    preds = arena.predecessors(np.flatnonzero(good).astype(arena.index, copy=False))
+    again = np.zeros(arena.n, dtype=bool)
+    again[preds[mask[preds]]] = True
+    del preds
+    reach = cooperative_attractor(arena, again, mask)
+    if not (good > reach).any():
+        return reach
+    del reach, again
     comp, ncomp = components(arena, mask)
     good &= nontrivial(arena.offsets, arena.targets, comp, ncomp)
     # Every vertex of an SCC that holds a good vertex reaches it: the whole
