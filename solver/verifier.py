@@ -346,6 +346,7 @@ class _Verifier:
         self.conditions: list[Ints] = [np.asarray(c, dtype=np.int64) for c in data.conditions]
         self.stats: dict[str, float] = {}
         self.full_tree: ParityTree | None = None
+        self.tree_w: tuple[ParityTree, int] | None = None
         self.region_ok = False
         self.max_steps = DEFAULT_MAX_STEPS
         # Roles (Prop. 2): the objective's owner holds the strategy template,
@@ -617,6 +618,7 @@ class _Verifier:
         live group in the worst case.
         """
         tree, size = self.w_tree()
+        self.tree_w = (tree, size)
         self.stats["tree_w_nodes"] = size
         problems = _Problems()
         cex: Lasso | None = None
@@ -786,8 +788,13 @@ class _Verifier:
         ok2 = self.not_unsafe()
         for who in ("robot", "human"):
             ok2 &= ~self.co_live[who]
-        tree = parity_tree(self.g, self.w, ok2)
-        self.stats["tree_ii_nodes"] = len(tree)
+        if self.tree_w is not None and not (self.edge_w & ~ok2).any():
+            # No edge of W is unsafe or co-live: (W, E'') is (W, edges inside W).
+            tree, size = self.tree_w
+        else:
+            tree = parity_tree(self.g, self.w, ok2)
+            size = len(tree)
+        self.stats["tree_ii_nodes"] = size
         refine = _StreettRefinement(self, ok2, self.max_steps)
         found: Ints | None = None
         odd = tree.top % 2 == 1
