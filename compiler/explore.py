@@ -66,6 +66,8 @@ DEAD_END_MODES = ("wait", "error", "lose")
 
 #: The most assignments :meth:`Compiled._as_threshold` evaluates to prove a threshold.
 _THRESHOLD_CHECK_ROWS = 1 << 16
+#: The most atoms a threshold may count (beyond, C(n, 2) alone exceeds the rows above).
+_THRESHOLD_MAX_ATOMS = 2048
 
 #: The multiplier of the state hash: ⌊2^64/φ⌋, odd (so multiplying is a bijection).
 _HASH_MULTIPLIER = 0x9E3779B97F4A7C15
@@ -329,7 +331,7 @@ class Compiled:
             on[np.arange(len(chosen))[:, None], chosen.reshape(len(chosen), size)] = True
             return on
 
-        if n > _THRESHOLD_CHECK_ROWS:
+        if n > _THRESHOLD_MAX_ATOMS:  # the prefix rows alone would be n² bits
             return None
         # row m: the first m literals hold
         prefix = values(np.arange(n)[None, :] < np.arange(n + 1)[:, None])
@@ -562,19 +564,23 @@ class _Visited:
         n = self.store.n
         if not n:
             return
-        packed = self._slots(_hash(self.store.rows[:n])).astype(U64) << U64(32)
+        # in place where it can be: these arrays have a word per stored state
+        packed = _hash(self.store.rows[:n])
+        packed >>= U64(64 - (size.bit_length() - 1))  # the home slot
+        packed <<= U64(32)
         packed |= np.arange(n, dtype=U64)
         packed.sort()
-        home = (packed >> U64(32)).astype(np.int64)
         ids = (packed & U64(0xFFFFFFFF)).astype(table.dtype)
-        del packed
+        packed >>= U64(32)
+        home = packed.view(np.int64)  # below 2^32: the same value
         rank = np.arange(n, dtype=np.int64)
         home -= rank
         np.maximum.accumulate(home, out=home)
         home += rank
-        inside = home < size
-        table[home[inside]] = ids[inside]
-        ids = ids[~inside]
+        del rank
+        wrapped = int(np.searchsorted(home, size))  # home is ascending now
+        table[home[:wrapped]] = ids[:wrapped]
+        ids = ids[wrapped:]
         slots = np.zeros(len(ids), dtype=np.int64)  # wrapped: probe on from slot 0
         while len(ids):
             free = table[slots] == -1
