@@ -41,11 +41,11 @@ class Budget:
 #: a larger automaton the copied game; ``solve`` the reverse arena and the
 #: template construction's masks; ``export`` the narrowed arrays being written.
 BUDGETS = {
-    "ground": Budget(per_vertex=190, per_edge=20),
-    "product": Budget(per_vertex=90, per_edge=16),
+    "ground": Budget(per_vertex=155, per_edge=27),
+    "product": Budget(per_vertex=30, per_edge=6),
     "product-copy": Budget(per_vertex=150, per_edge=40),
-    "solve": Budget(per_vertex=260, per_edge=45),
-    "export": Budget(per_vertex=120, per_edge=16),
+    "solve": Budget(per_vertex=150, per_edge=26),
+    "export": Budget(per_vertex=30, per_edge=6),
 }
 
 
