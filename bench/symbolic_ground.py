@@ -39,7 +39,7 @@ def child(n_side: int, order: str, expand: bool) -> dict[str, Any]:
     from hrli.compiler.ground_formula import Instantiator
     from hrli.compiler.pddl import load_pddl
     from hrli.compiler.reachability import ground
-    from hrli.compiler.symbolic_ground import build_symbolic_domain, next_name
+    from hrli.compiler.symbolic_ground import build_symbolic_domain, image_parts, reachable_states
     from hrli.compiler.task import load_task
 
     Instantiator.count_thresholds = not expand
@@ -58,21 +58,9 @@ def child(n_side: int, order: str, expand: bool) -> dict[str, Any]:
     sd = build_symbolic_domain(domain, problem, task, grounded=gt, order=order)
     t_domain = lap()
     b = sd.bdd
-    parts = []
-    for mv in sd.moves:
-        changed = [v for v, _ in mv.update]
-        rel = mv.guard
-        for v, f in mv.update:
-            rel = rel & b.iff(b.var(next_name(v)), f)
-        parts.append((rel, b.cube(changed), [(next_name(v), v) for v in changed]))
+    parts = image_parts(sd)
     t_relation = lap()
-    reached = frontier = b.minterm(sd.initial)
-    while frontier != b.false:
-        new = b.false
-        for rel, cube, back in parts:
-            new = new | b.rename(b.and_exist(frontier, rel, cube), back)
-        frontier = new & -reached
-        reached = reached | frontier
+    reached = reachable_states(sd, parts)
     t_reach = lap()
     sizes = [b.node_count(rel) for rel, _, _ in parts]
     return {

@@ -420,8 +420,15 @@ def check_dead_ends(sd: SymbolicDomain, reachable_states: BDD) -> None:
     raise DeadEndError(f"the {who} has no applicable action in {describe(sd, values)}")
 
 
-def reachable_states(sd: SymbolicDomain) -> BDD:
-    """The reachable domain states (both players' turns), by partitioned image."""
+#: One move's image step: its relation over (x, x'), the cube of the
+#: variables it changes, and the renaming of their next copies back.
+ImagePart = tuple[BDD, BDD, list[tuple[str, str]]]
+
+
+def image_parts(sd: SymbolicDomain) -> list[ImagePart]:
+    """One partition of the transition relation per move: ``guard ∧ ⋀ (x'_v ↔ f_v)``
+    over the variables ``v`` the move changes (the others keep their values
+    and need no conjunct)."""
     b = sd.bdd
     parts = []
     for mv in sd.moves:
@@ -430,6 +437,14 @@ def reachable_states(sd: SymbolicDomain) -> BDD:
         for v, f in mv.update:
             rel = rel & b.iff(b.var(next_name(v)), f)
         parts.append((rel, b.cube(changed), [(next_name(v), v) for v in changed]))
+    return parts
+
+
+def reachable_states(sd: SymbolicDomain, parts: list[ImagePart] | None = None) -> BDD:
+    """The reachable domain states (both players' turns), by partitioned image."""
+    b = sd.bdd
+    if parts is None:
+        parts = image_parts(sd)
     reached = frontier = b.minterm(sd.initial)
     while frontier != b.false:
         new = b.false

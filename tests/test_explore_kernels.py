@@ -7,6 +7,8 @@ formula table's own recursive ``evaluate``, or a Python ``dict``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -91,6 +93,21 @@ def _residual(compiled: Compiled, schema: str) -> int:
     return int(compiled.residual[k])
 
 
+
+def _same_edges(fast: Any, ref: Any) -> None:
+    """Every state's out-edges, as (action name, target), equal the reference's."""
+    for s in range(fast.n_states):
+        assert [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)] \
+            == ref.edges[s]
+
+
+def _same_classical(domain: Any, problem: Any) -> None:
+    """The classical (one-player) exploration equals the reference explorer's."""
+    fast = explore_classical(domain, problem)
+    ref = reference_explore(domain, problem)
+    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
+    _same_edges(fast, ref)
+
 def test_complete_clause_families_become_thresholds() -> None:
     domain, problem, _ = _counting()
     compiled = Compiled(ground(domain, problem), None)
@@ -121,12 +138,7 @@ def test_counting_game_matches_reference(dead_end: str) -> None:
 
 def test_counting_classical_matches_reference() -> None:
     domain, problem, _ = _counting()
-    fast = explore_classical(domain, problem)
-    ref = reference_explore(domain, problem)
-    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
-    for s in range(fast.n_states):
-        assert [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)] \
-            == ref.edges[s]
+    _same_classical(domain, problem)
 
 
 def test_threshold_over_several_words_matches_formula() -> None:
@@ -238,15 +250,8 @@ def test_indexed_actions_match_reference() -> None:
                                 first=1, dead_end=dead_end, task=task, propositions=[])
         assert (fast.n_states, fast.n_edges, fast.dead_ends) == \
             (ref.n_states, ref.n_edges, ref.dead_ends)
-        for s in range(fast.n_states):
-            got = [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)]
-            assert got == ref.edges[s]
-    fast = explore_classical(domain, problem)
-    ref = reference_explore(domain, problem)
-    assert (fast.n_states, fast.n_edges) == (ref.n_states, ref.n_edges)
-    for s in range(fast.n_states):
-        assert [(fast.edge_name(e), int(fast.targets[e])) for e in fast.out_edges(s)] \
-            == ref.edges[s]
+        _same_edges(fast, ref)
+    _same_classical(domain, problem)
 
 
 @pytest.mark.parametrize("two_player", [False, True])
