@@ -198,25 +198,9 @@ class SymbolicGame:
         """All edges: the vertices where each move is enabled."""
         return tuple(self.vertices & mv.guard for mv in self.moves)
 
-    def into(self, target: BDD) -> EdgeSet:
-        """The edges whose successor is in ``target``, from *any* assignment
-        where the move is enabled: callers intersect with a vertex set (every
-        use does, and one intersection per use is cheaper than one per move).
-
-        For a move enabled on ``guard`` whose changed variables take constant
-        values ``c`` there, the successor test is the cofactor ``target|c``;
-        other changed variables ``G`` go through ``∃x'_G. T_G ∧ target[x_G :=
-        x'_G]``; the shared update (automaton bits) through its relation, with
-        ``target`` shifted to the next copies of those bits once per call.
-        """
-        b = self.bdd
-        shared_pairs = self._shared_pairs  # type: ignore[attr-defined]
-        shifted = b.rename(target, shared_pairs) if shared_pairs else target
-        return tuple(pre.guard & self._successor_in(shifted, pre) for pre in self._pre)
-
     def _successor_in(self, shifted: BDD, pre: _Preimage) -> BDD:
         """Where the move of ``pre`` leads into the target (``shifted``: the
-        target with the shared bits on their next copies; see :meth:`into`)."""
+        target with the shared bits on their next copies; see :meth:`edges_into`)."""
         b = self.bdd
         y = b.cofactor(shifted, pre.constants, pre.constant_vars)
         if pre.rel is not None:
@@ -238,10 +222,16 @@ class SymbolicGame:
         return self.vertices & self.bdd.disj(edges)
 
     def edges_into(self, target: BDD, sources: BDD) -> EdgeSet:
-        """The edges from ``sources`` whose successor is in ``target``:
-        ``sources ∧ into(target)`` by move, skipping the moves not enabled
-        anywhere in ``sources`` (a layer of the template construction is
-        small next to the moves' guards)."""
+        """The edges from ``sources`` whose successor is in ``target``, by move,
+        skipping the moves not enabled anywhere in ``sources`` (a layer of the
+        template construction is small next to the moves' guards).
+
+        For a move enabled on ``guard`` whose changed variables take constant
+        values ``c`` there, the successor test is the cofactor ``target|c``;
+        other changed variables ``G`` go through ``∃x'_G. T_G ∧ target[x_G :=
+        x'_G]``; the shared update (automaton bits) through its relation, with
+        ``target`` shifted to the next copies of those bits once per call.
+        """
         b = self.bdd
         shared_pairs = self._shared_pairs  # type: ignore[attr-defined]
         shifted = b.rename(target, shared_pairs) if shared_pairs else target
@@ -345,10 +335,6 @@ class SymbolicGame:
             frontier = self.ex(step, mask) & -region
             region = region | frontier
         return region
-
-    def cooperative_attractor(self, target: BDD, mask: BDD) -> BDD:
-        """Backward reachability of ``target`` inside ``mask``."""
-        return self._reach(target & mask, mask)
 
     def attractor(self, target: BDD, player: int, mask: BDD) -> BDD:
         """``Attr_player(target)`` inside ``mask`` (Zielonka 1998, Def. 2.2).
