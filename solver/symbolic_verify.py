@@ -26,13 +26,18 @@ by symbolic fixpoints of its own:
 every state variable followed by its next copy.  The transition relation
 ``T(a, x, x') = ⋁_k [a = k] ∧ guard_k(x) ∧ ⋀_i x'_i ↔ f_{k,i}(x)`` (with
 ``f_{k,i} = x_i`` for the variables move k leaves alone) is built once, in
-clusters of a few moves (:data:`CLUSTER_MOVES`).  Spot's BuDDy binding cannot build the
+clusters of a few moves (:data:`CLUSTER_MOVES`); it gives the edges into a
+set, ``∃x'. T ∧ Y(x')``.  The vertex-level steps (pre-images and successor
+sets, every fixpoint's step) do not need to know which move an edge is, so
+they use the *step relation* ``∃a. T ∧ V(x)`` (V the vertices): the action
+bits quantified away once, the moves' relations merged, up to
+:data:`STEP_NODES` nodes a part.  Spot's BuDDy binding cannot build the
 ``bddPair`` a renaming needs, so ``Y(x)`` becomes ``Y(x')`` by the
 relational product ``∃x. Y(x) ∧ ⋀_i (x_i ↔ x'_i)`` with the identity
 relation (one ``bdd_appex``, linear in the size of ``Y`` for the interleaved
-order), and the pre-image is one more ``bdd_appex`` per cluster:
-``Pre(Y) = ∃a, x'. T ∧ Y(x')``.  Successor sets go the other way with the same
-identity relation.
+order), and the pre-image is one more ``bdd_appex`` per part of the step
+relation: ``Pre(Y) = ∃x'. S ∧ Y(x')``.  Successor sets go the other way with
+the same identity relation.
 
 For a game of at most ``max_vertices`` vertices the game is also enumerated
 from the file and the explicit verifier checks it
@@ -63,6 +68,11 @@ DEFAULT_MAX_VERTICES = 200_000
 #: relation per move about as fast as 8 but with 8 times the calls.
 CLUSTER_MOVES = 8
 CLUSTER_NODES = 50_000
+#: The largest part of a step relation (nodes).  Without the action bits the moves' relations
+#: share their nodes: on the 6×6 gridworld (145 moves) the whole step relation restricted to
+#: the vertices has 9,374 nodes, and a pre-image of the verifier's largest sets took 0.07–0.1 s
+#: with it against 0.8–1.4 s with the 19 clusters of (action, state) edges.
+STEP_NODES = 200_000
 
 
 @dataclass
@@ -211,7 +221,6 @@ class _Game:
         self.x_cube = b.cube(f.variables)
         self.x_next_cube = b.cube(v + "'" for v in f.variables)
         self.a_cube = b.cube(f.action_bits)
-        self.ax_next_cube = self.a_cube & self.x_next_cube
         self.ax_cube = self.a_cube & self.x_cube
         # the identity relation ⋀ x_i ↔ x'_i, built from the bottom (a chain of 3 nodes per
         # variable in the interleaved order)
@@ -249,6 +258,7 @@ class _Game:
             current = grown
             in_current += 1
         self.clusters.append(current)
+        self.step = self.restrict(self.vertices)
         turn = b.var(h["turn_variable"])
         robot_turn = turn if h["objective"] == "human" else -turn
         self.robot = self.vertices & robot_turn
@@ -285,24 +295,39 @@ class _Game:
         return self.b.disj(self.b.and_exist(t, yp, self.x_next_cube) for t in self.clusters)
 
     def restrict(self, edges: BDD) -> list[BDD]:
-        """The transition relation cut down to ``edges`` (a BDD over action and state)."""
+        """The step relation of ``edges`` (a BDD over action and state, or a vertex set for
+        all the edges from it): ``∃a. T ∧ edges`` over (x, x'), in parts of at most about
+        :data:`STEP_NODES` nodes."""
         b = self.b
-        return [t & edges for t in self.clusters if t & edges != b.false]
+        parts: list[BDD] = []
+        current = b.false
+        for t in self.clusters:
+            part = b.and_exist(t, edges, self.a_cube)
+            if part == b.false:
+                continue
+            grown = current | part
+            if current != b.false and b.node_count(grown) > STEP_NODES:
+                parts.append(current)
+                grown = part
+            current = grown
+        if current != b.false or not parts:
+            parts.append(current)
+        return parts
 
     def pre(self, y: BDD, rel: list[BDD] | None = None) -> BDD:
-        """The vertices with an edge (of ``rel``, default all) into ``y``."""
+        """The vertices with an edge (of the step relation ``rel``, default all) into ``y``."""
         self.steps += 1
         yp = self.primed(y)
         b = self.b
-        return b.disj(b.and_exist(t, yp, self.ax_next_cube)
-                      for t in (self.clusters if rel is None else rel)) & self.vertices
+        return b.disj(b.and_exist(t, yp, self.x_next_cube)
+                      for t in (self.step if rel is None else rel)) & self.vertices
 
     def post(self, y: BDD, rel: list[BDD] | None = None) -> BDD:
-        """The successors of ``y`` by the edges of ``rel`` (default all)."""
+        """The successors of ``y`` by the edges of the step relation ``rel`` (default all)."""
         self.steps += 1
         b = self.b
-        image = b.disj(b.and_exist(t, y, self.ax_cube)
-                       for t in (self.clusters if rel is None else rel))
+        image = b.disj(b.and_exist(t, y, self.x_cube)
+                       for t in (self.step if rel is None else rel))
         return self.unprimed(image)
 
     def ex(self, target: BDD, inside: BDD, rel: list[BDD] | None = None) -> BDD:
@@ -367,11 +392,11 @@ def _region(g: _Game, priorities: list[tuple[int, BDD]]) -> tuple[BDD, dict[int,
 
 
 def fair_states(g: _Game, inside: BDD, rel: list[BDD], vertex_sets: list[BDD],
-                edge_sets: list[BDD]) -> BDD:
+                edge_sets: list[list[BDD]]) -> BDD:
     """The generalised Büchi fixpoint (Emerson and Lei 1987): the largest ``Z ⊆ inside``
     whose every vertex reaches, inside ``Z`` by edges of ``rel``, a vertex of each
     ``vertex_sets[i]`` with a successor in ``Z`` and an edge of each ``edge_sets[j]`` into
-    ``Z``.
+    ``Z`` (edge sets and ``rel`` as step relations, :meth:`_Game.restrict`).
 
     Nonempty iff some cycle of ``rel`` inside ``inside`` visits every vertex set and takes
     an edge of every edge set: a bottom SCC of the final ``Z`` is such a cycle (every
@@ -381,27 +406,29 @@ def fair_states(g: _Game, inside: BDD, rel: list[BDD], vertex_sets: list[BDD],
     b = g.b
     z = inside
     while z != b.false:
-        new = z
+        # Each set cuts ``z`` down as soon as it is checked (rather than all against the same
+        # ``z``): a vertex of the fixpoint reaches every set inside it, so it is never cut, and
+        # a round that cuts nothing proves ``z`` is the fixpoint.
+        start = z
+        alive = z & g.pre(z, rel) if vertex_sets else z
         for target in vertex_sets:
-            goal = z & target & g.pre(z, rel)
-            new = new & g.reach_back(goal, z, rel)
+            z = g.reach_back(alive & target, z, rel)
+            alive = alive & z
         for edges in edge_sets:
-            goal = z & g.sources(edges & g.pre_edges(z))
-            new = new & g.reach_back(goal, z, rel)
-        if new == z:
+            z = g.reach_back(z & g.pre(z, edges), z, rel)
+        if z == start:
             return z
-        z = new
     return z
 
 
 @dataclass(frozen=True, eq=False)
 class _Group:
-    """A live group for check (ii): condition ``c``, sources ``s`` of its edges, and its edges
-    ``h`` that a compliant cycle may take."""
+    """A live group for check (ii): condition ``c``, sources ``s`` of its edges, and the step
+    relation ``h`` of its edges that a compliant cycle may take."""
 
     c: BDD
     s: BDD
-    h: BDD
+    h: list[BDD]
 
 
 class _Refinement:
@@ -438,9 +465,10 @@ class _Refinement:
     def violated(self, x: BDD) -> list[int]:
         """The groups whose condition and sources meet ``x`` and with no edge inside ``x``."""
         b = self.b
-        into = self.g.pre_edges(x) & x
+        xp = self.g.primed(x)
         return [i for i, grp in enumerate(self.groups)
-                if x & grp.c != b.false and x & grp.s != b.false and grp.h & into == b.false]
+                if x & grp.c != b.false and x & grp.s != b.false
+                and not any(b.intersects(part & x, xp) for part in grp.h)]
 
     def cascade(self, x: BDD, committed: tuple[BDD, ...]) -> BDD:
         """``x`` after every forced removal (see the class docstring), then trimmed; again
@@ -548,12 +576,17 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     groups = {p: [(f.root(grp["condition"]), g.edge_set(grp["edges"]))
                   for grp in tpl[p]["live_groups"]] for p in tpl}
     # the runtime's filters must be exactly the sources of their sets
+    group_sources: dict[str, list[BDD]] = {}
     for p in tpl:
         named = [("unsafe_sources", unsafe[p]), ("co_live_sources", co_live[p])]
         named += [(f"live_groups[{i}].sources", h) for i, (_, h) in enumerate(groups[p])]
+        group_sources[p] = []
         for key, edges in named:
             node = _get(tpl[p], key)
-            if node is not None and f.root(node) & g.vertices != g.sources(edges):
+            sources = g.sources(edges)
+            if key.startswith("live_groups["):
+                group_sources[p].append(sources)
+            if node is not None and f.root(node) & g.vertices != sources:
                 raise TemplateFileError(f"{f.path}:1: roots.{p}.{key}: not the sources of "
                                         "the edge set it stands for")
     checks = []
@@ -576,13 +609,14 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     leaks = sum(g.count_edges(leaving & own[p] & -unsafe[p]) for p in tpl)
     check("closure", leaks, f"{leaks} edges leave the region without being unsafe")
     inside_w = g.enabled & w & into_w  # the edges with both ends in W
-    checks.append(_winning_complies(g, w, inside_w, buchi, unsafe["human"],
-                                    co_live["human"], groups["human"]))
+    checks.append(_winning_complies(g, w, inside_w, buchi, unsafe["human"], co_live["human"],
+                                    groups["human"], group_sources["human"]))
     allowed = inside_w & -unsafe["robot"] & -unsafe["human"] & -co_live["robot"] & \
         -co_live["human"]
     rel = g.restrict(allowed)
-    compliant_groups = [_Group(c, g.sources(h), h & allowed)
-                        for p in tpl for c, h in groups[p]]
+    compliant_groups = [_Group(c, s, g.restrict(h & allowed))
+                        for p in tpl for (c, h), s in zip(groups[p], group_sources[p],
+                                                          strict=True)]
     checks.append(_compliant_wins(g, w, rel, priorities, compliant_groups, stats))
     for name, player, with_co_live in (("robot-moves", "robot", True),
                                        ("human-moves", "human", False)):
@@ -600,18 +634,21 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
         stats["relational_products"] = g.steps
         stats["clusters"] = len(g.clusters)
         stats["transition_nodes"] = sum(b.node_count(t) for t in g.clusters)
+        stats["step_nodes"] = sum(b.node_count(t) for t in g.step)
     return checks
 
 
 def _winning_complies(g: _Game, w: BDD, inside_w: BDD, buchi: dict[int, BDD],
-                      unsafe: BDD, co_live: BDD, groups: list[tuple[BDD, BDD]]) -> SymbolicCheck:
+                      unsafe: BDD, co_live: BDD, groups: list[tuple[BDD, BDD]],
+                      group_sources: list[BDD]) -> SymbolicCheck:
     """(i): no winning play inside W violates Π_h (docs/verifier.md, "Symbolic files").
 
     A violation is an unsafe edge of Π_h inside W (from its target some play wins), or, for
     an even d, a cycle inside W ∩ {priority ≤ d} through a d-vertex that takes a co-live edge
     of Π_h, or that meets the condition and a source of a live group of Π_h without taking
     one of its edges: each a generalised Büchi emptiness check (:func:`fair_states`), inside
-    the Büchi set of d (``buchi``; every such cycle lies in it).
+    the Büchi set of d (``buchi``; every such cycle lies in it).  ``group_sources`` gives the
+    sources of each group's edges.
     """
     b = g.b
     name = "winning-complies"
@@ -629,14 +666,14 @@ def _winning_complies(g: _Game, w: BDD, inside_w: BDD, buchi: dict[int, BDD],
     rel = g.restrict(inside_w)
     colive_w = co_live & inside_w
     if colive_w != b.false:
+        colive_rel = g.restrict(colive_w)
         for d, p_d in even:
-            fair = fair_states(g, below(d), rel, [p_d], [colive_w])
+            fair = fair_states(g, below(d), rel, [p_d], [colive_rel])
             if fair != b.false:
                 return SymbolicCheck(name, False, f"a winning cycle (largest priority {d}) "
                                      f"takes a co-live edge of the human template, through "
                                      f"{g.describe(fair)}")
-    for i, (cond, edges) in enumerate(groups):
-        src = g.sources(edges)
+    for i, ((cond, edges), src) in enumerate(zip(groups, group_sources, strict=True)):
         if cond & w == b.false or src & w == b.false:
             continue
         avoid = g.restrict(inside_w & -edges)

@@ -471,6 +471,46 @@ def test_verify_symbolic_agrees_on_dropped_groups(tmp_path: Path, formula: str,
         assert report.check(name).passed == report.explicit.check(name).passed, name
 
 
+def _drop_first_robot_group(game: Any, pair: Any) -> Any:
+    import dataclasses
+
+    return dataclasses.replace(pair, robot=dataclasses.replace(
+        pair.robot, live_groups=pair.robot.live_groups[1:]))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tasks(), automata(), st.sampled_from(["robot", "human"]),
+       st.sampled_from([None, _no_robot_groups, _no_human_groups, _drop_first_robot_group,
+                        _human_co_live, _human_unsafe]))
+def test_random_files_verify_as_the_explicit_verifier(case: tuple, automaton: ParityAutomaton,
+                                                      first: str, tamper: Any) -> None:
+    """Seeded random games, as solved or with a template weakened: every symbolic check
+    (the fixpoints of (i) and (ii) included) passes or fails exactly as the explicit
+    verifier's check of the same name on the enumerated game."""
+    import tempfile
+
+    from hrli.compiler.symbolic_export import symbolic_document
+    from hrli.solver.symbolic_verify import verify_symbolic
+
+    domain, problem, label = case
+    schemas = [a.name for a in domain.actions]
+    task = m.Task(players=m.Players(tuple(m.OwnershipRule(n) for n in schemas[::2]),
+                                    tuple(m.OwnershipRule(n) for n in schemas[1::2])),
+                  first=first)
+    sd = build_symbolic_domain(domain, problem, task, propositions=[("phi", label)])
+    sp = build_symbolic_product(sd, automaton)
+    pair = symbolic.synthesize(sp.game)
+    if tamper is not None:
+        pair = tamper(sp.game, pair)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "t.bdd"
+        path.write_text(symbolic_document(sp, pair, objective="robot"))
+        report = verify_symbolic(str(path))
+    assert report.explicit is not None
+    for c in report.checks:
+        assert c.passed == report.explicit.check(c.name).passed, (c.name, report.render())
+
+
 def test_verify_symbolic_catches_tampering(tmp_path: Path) -> None:
     import dataclasses
 
