@@ -335,10 +335,15 @@ class _Game:
         return inside & self.pre(target & inside, rel)
 
     def reach_back(self, start: BDD, inside: BDD, rel: list[BDD] | None = None) -> BDD:
-        """``μY. start ∨ EX_inside(Y)``, expanding only the newest layer."""
+        """``μY. start ∨ EX_inside(Y)``, one pre-image a step: of the newest layer, or of the
+        whole set when its BDD is the smaller (a pre-image costs about the size of its
+        argument's BDD, and a layer of few vertices can have the larger one; the new vertices
+        are the same, as every vertex with a successor in an older layer has joined)."""
+        b = self.b
         region = frontier = start & inside
-        while frontier != self.b.false:
-            frontier = self.ex(frontier, inside, rel) & -region
+        while frontier != b.false:
+            smaller = region if b.node_count(region) < b.node_count(frontier) else frontier
+            frontier = self.ex(smaller, inside, rel) & -region
             region = region | frontier
         return region
 
@@ -611,10 +616,15 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     inside_w = g.enabled & w & into_w  # the edges with both ends in W
     checks.append(_winning_complies(g, w, inside_w, buchi, unsafe["human"], co_live["human"],
                                     groups["human"], group_sources["human"]))
-    allowed = inside_w & -unsafe["robot"] & -unsafe["human"] & -co_live["robot"] & \
-        -co_live["human"]
-    rel = g.restrict(allowed)
-    compliant_groups = [_Group(c, s, g.restrict(h & allowed))
+    # Every set check (ii) looks at lies inside W, so an edge with both ends in such a set is
+    # inside W: the relations need only leave out the edges unsafe or co-live in a template.
+    excluded = unsafe["robot"] | unsafe["human"] | co_live["robot"] | co_live["human"]
+
+    def allowed(edges: BDD) -> list[BDD]:
+        return g.restrict(edges if excluded == b.false else edges & -excluded)
+
+    rel = allowed(g.enabled)
+    compliant_groups = [_Group(c, s, allowed(h))
                         for p in tpl for (c, h), s in zip(groups[p], group_sources[p],
                                                           strict=True)]
     checks.append(_compliant_wins(g, w, rel, priorities, compliant_groups, stats))
@@ -663,10 +673,11 @@ def _winning_complies(g: _Game, w: BDD, inside_w: BDD, buchi: dict[int, BDD],
     def below(d: int) -> BDD:
         return w & buchi[d]
 
-    rel = g.restrict(inside_w)
-    colive_w = co_live & inside_w
-    if colive_w != b.false:
-        colive_rel = g.restrict(colive_w)
+    # The fixpoints below stay inside W (``below(d)``), so an edge with both ends in their sets
+    # is inside W: the relations need not be cut down to W first.
+    rel = g.step
+    if co_live & inside_w != b.false:
+        colive_rel = g.restrict(co_live)
         for d, p_d in even:
             fair = fair_states(g, below(d), rel, [p_d], [colive_rel])
             if fair != b.false:
@@ -676,7 +687,7 @@ def _winning_complies(g: _Game, w: BDD, inside_w: BDD, buchi: dict[int, BDD],
     for i, ((cond, edges), src) in enumerate(zip(groups, group_sources, strict=True)):
         if cond & w == b.false or src & w == b.false:
             continue
-        avoid = g.restrict(inside_w & -edges)
+        avoid = g.restrict(g.enabled & -edges)
         for d, p_d in even:
             fair = fair_states(g, below(d), avoid, [p_d, cond, src], [])
             if fair != b.false:
