@@ -22,16 +22,22 @@ states (checked against the closed form Σ_{b,r≤3} n!/(b! r! (n−b−r)!),
 which depends on no engine), vertices, cooperative and zero-sum vertices,
 the file's size and the symbolic/explicit CPU ratio of compile.  ``--order
 name`` measures the BDD variable-order heuristic against the explicit
-engine's name order.  Usage::
+engine's name order.  For symbolic runs the table also gives compile and
+verify together (wall seconds: "compile to verified templates"), and
+``--verify-baseline REV`` runs the verify stage of the commit REV (checked
+out from git into a temporary directory) on the same file in the same run,
+with the ratio current / baseline of its wall time.  Usage::
 
     python bench/symbolic.py                   # 3×3 … 5×5, explicit up to 4×4
     python bench/symbolic.py --sizes 6 7 8 10 --explicit-max 0 --compile-timeout 1800
+    python bench/symbolic.py --sizes 6 8 --explicit-max 0 --verify-baseline 67be93f
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -42,6 +48,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bdd_packages import closed_form  # noqa: E402 - the same closed form, one place
+from compile import baseline_tree  # noqa: E402 - the same checkout of a baseline, one place
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "domains" / "gridworld"
@@ -127,6 +134,8 @@ def stage_compile(backend: str, n_side: int, order: str, path: Path) -> dict[str
 def stage_verify(backend: str, path: Path) -> dict[str, Any]:
     """``hrli verify`` on the file: its verdict and, for symbolic files, its statistics."""
     def run() -> dict[str, Any]:
+        import hrli
+
         if backend == "symbolic":
             from hrli.solver.symbolic_verify import verify_symbolic
 
@@ -135,7 +144,7 @@ def stage_verify(backend: str, path: Path) -> dict[str, Any]:
             if report.explicit is not None:
                 failed += [f"explicit {c.name}" for c in report.explicit.failures]
             return {"ok": report.ok, "failed": failed, "explicit_too": report.explicit is not None,
-                    "stats": report.stats}
+                    "stats": report.stats, "package": hrli.__file__}
         from hrli.solver.verifier import load_templates, verify
 
         report = verify(load_templates(str(path)))
@@ -189,13 +198,17 @@ def child(stage: str, backend: str, n_side: int, order: str, path: Path) -> dict
 
 
 def run_stage(stage: str, backend: str, n_side: int, order: str, path: Path,
-              timeout: float) -> dict[str, Any]:
-    """A stage in a child process: its measurements, or ``{"error": why}``."""
+              timeout: float, tree: Path | None = None) -> dict[str, Any]:
+    """A stage in a child process (of the baseline checked out at ``tree``, if given): its
+    measurements, or ``{"error": why}``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    env = dict(os.environ)
+    if tree is not None:  # the baseline's package comes first on the path
+        env["PYTHONPATH"] = str(tree)
     try:
         out = subprocess.run(
             [sys.executable, __file__, "--child", stage, backend, str(n_side), order, str(path)],
-            capture_output=True, text=True, timeout=timeout, check=True,
+            capture_output=True, text=True, timeout=timeout, check=True, env=env,
         )
     except subprocess.TimeoutExpired:
         # subprocess.run killed and reaped the child, so its CPU time is in RUSAGE_CHILDREN:
@@ -208,6 +221,10 @@ def run_stage(stage: str, backend: str, n_side: int, order: str, path: Path,
         return {"error": f"failed: {last}"}
     result: dict[str, Any] = json.loads(out.stdout)
     return result
+
+
+def _verify_cell(r: dict[str, Any]) -> str:
+    return _cell({"verify": r}, "verify")
 
 
 def _cell(row: dict[str, Any], stage: str) -> str:
@@ -236,17 +253,28 @@ def main() -> int:
                         help="seconds (wall) for the verify stage (default 1800)")
     parser.add_argument("--play-timeout", type=float, default=600.0,
                         help="seconds (wall) for the load and the play stage each (default 600)")
+    parser.add_argument("--verify-baseline", metavar="REV",
+                        help="also run REV's verify stage on each symbolic file")
     parser.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         stage, backend, n_side, order, path = args.child
         print(json.dumps(child(stage, backend, int(n_side), order, Path(path))))
         return 0
+    with tempfile.TemporaryDirectory(prefix="hrli-bench-baseline-") as base:
+        tree = baseline_tree(args.verify_baseline, Path(base)) if args.verify_baseline else None
+        return table(args, tree)
+
+
+def table(args: argparse.Namespace, tree: Path | None) -> int:
+    """Run the grids and print the table (``tree``: the verify baseline's checkout)."""
     timeouts = {"compile": args.compile_timeout, "verify": args.verify_timeout,
                 "load": args.play_timeout, "play": args.play_timeout}
+    extra = f" verify ({args.verify_baseline}) |" if tree is not None else ""
     print("| grid | backend | states (closed form) | vertices | coop | zero-sum | file MB "
-          "| compile | verify | load | play (500 moves) | symbolic/explicit compile CPU |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| compile | verify | load | play (500 moves) | symbolic/explicit compile CPU "
+          f"| compile + verify (wall) |{extra}")
+    print("|" + "---|" * (14 if tree is not None else 13))
     for n_side in args.sizes:
         rows: dict[str, dict[str, Any]] = {}
         for backend in ("explicit", "symbolic"):
@@ -260,6 +288,11 @@ def main() -> int:
                                            timeouts[stage])
                     if "error" in row[stage]:
                         break  # the later stages need this one's output
+                if tree is not None and backend == "symbolic" and "error" not in row["compile"]:
+                    row["baseline"] = run_stage("verify", backend, n_side, args.order, path,
+                                                timeouts["verify"], tree)
+                    package = row["baseline"].get("package", str(tree))
+                    assert package.startswith(str(tree)), package  # really the baseline
             rows[backend] = row
             comp = row["compile"]
             counts = " | | | | "
@@ -275,8 +308,19 @@ def main() -> int:
                                for k in ("states", "vertices", "cooperative", "zero_sum"))
                     ratio += " (same counts)" if same else " (COUNTS DIFFER)"
             cells = " | ".join(_cell(row, s) for s in STAGES)
+            verified = ""
+            if backend == "symbolic" and all("seconds" in row.get(s, {})
+                                             for s in ("compile", "verify")):
+                verified = f"{row['compile']['seconds'] + row['verify']['seconds']:.1f} s"
+            base_cell = ""
+            if tree is not None:
+                base = row.get("baseline")
+                base_cell = " not run |" if base is None else f" {_verify_cell(base)}"
+                if base is not None and "seconds" in base and "seconds" in row.get("verify", {}):
+                    base_cell += f"; ratio {row['verify']['seconds'] / base['seconds']:.2f}×"
+                base_cell += " |"
             print(f"| {n_side}×{n_side} | {backend} ({args.order}) | {counts} | {cells} "
-                  f"| {ratio} |", flush=True)
+                  f"| {ratio} | {verified} |{base_cell}", flush=True)
     return 0
 
 
