@@ -623,7 +623,7 @@ def symbolic_checks(f: SymbolicFile, stats: dict[str, Any] | None = None) -> lis
     def allowed(edges: BDD) -> list[BDD]:
         return g.restrict(edges if excluded == b.false else edges & -excluded)
 
-    rel = allowed(g.enabled)
+    rel = g.step if excluded == b.false else allowed(g.enabled)
     compliant_groups = [_Group(c, s, allowed(h))
                         for p in tpl for (c, h), s in zip(groups[p], group_sources[p],
                                                           strict=True)]
