@@ -107,6 +107,7 @@ def stage_compile(backend: str, n_side: int, order: str, path: Path) -> dict[str
     """Compile the N×N task and write the templates file at ``path``."""
     from hrli.compiler.export import write_atomic
     from hrli.driver import compile_files
+    from hrli.fileio import write_bytes_atomic
 
     def run() -> dict[str, Any]:
         work = path.parent
@@ -117,7 +118,10 @@ def stage_compile(backend: str, n_side: int, order: str, path: Path) -> dict[str
         result = compile_files(str(GRID / "domain.pddl"), str(prob), str(task),
                                backend=backend, variable_order=order,
                                max_states=10**12, progress=False)
-        write_atomic(str(path), result.to_text() if backend == "symbolic" else result.to_json())
+        if backend == "symbolic":
+            write_bytes_atomic(str(path), result.to_bytes())
+        else:
+            write_atomic(str(path), result.to_json())
         stats = result.stats
         return {
             "states": int(stats["states"]),

@@ -58,6 +58,18 @@ def symbolic_document(
     source: dict[str, Any] | None = None,
 ) -> str:
     """The whole file as text (header line + node lines)."""
+    return symbolic_bytes(product, pair, objective=objective, source=source).decode("ascii")
+
+
+def symbolic_bytes(
+    product: SymbolicProduct,
+    pair: SymbolicTemplatePair,
+    *,
+    objective: str,
+    source: dict[str, Any] | None = None,
+) -> bytes:
+    """The whole file as bytes (header line + node lines), built in one join: a large file
+    (426 MB at 10×10) is held about twice, not once per copy that a text would make."""
     game = product.game
     b = game.bdd
     sd = product.domain
@@ -164,10 +176,11 @@ def symbolic_document(
     }
     # "format" first, so that a reader can tell the file by its first bytes;
     # the key order is this literal's, the same on every run
-    head = json.dumps(header, separators=(",", ":"))
+    head = json.dumps(header, separators=(",", ":"))  # ASCII: json escapes the rest
     numbers = np.arange(2, len(level) + 2, dtype=np.int64)
-    body = node_lines(np.stack([numbers, level, low, high], axis=1))
-    return head + "\n" + body.decode("ascii")
+    rows = np.stack([numbers, level, low, high], axis=1)
+    del numbers, level, low, high
+    return b"".join([head.encode("ascii"), b"\n", *_node_line_chunks(rows)])
 
 
 def guard_parts(b: BddManager, guards: list[BDD],
@@ -225,8 +238,13 @@ def node_lines(rows: np.ndarray, chunk: int = 1 << 18) -> bytes:
     characters are the text.  Formatting row by row in Python costs about a
     microsecond a line, which is seconds for the millions of nodes of a large game.
     """
+    return b"".join(_node_line_chunks(rows, chunk))
+
+
+def _node_line_chunks(rows: np.ndarray, chunk: int = 1 << 18) -> list[bytes]:
+    """The text of :func:`node_lines`, one bytes object per chunk of rows."""
     if rows.size == 0:
-        return b""
+        return []
     if rows.min() < 0:
         raise ValueError("node lines hold non-negative numbers only")
     width = len(str(int(rows.max())))
@@ -246,4 +264,4 @@ def node_lines(rows: np.ndarray, chunk: int = 1 << 18) -> bytes:
         mask[:, :, :width] = keep
         mask[:, :, width] = True
         out.append(text[mask].tobytes())
-    return b"".join(out)
+    return out

@@ -527,14 +527,14 @@ def _say(args: argparse.Namespace, text: str) -> None:
 def _symbolic_summary(args: argparse.Namespace, result: SymbolicCompileResult,
                       stem: str | None, task_path: str) -> int:
     """Write the symbolic templates file (docs/symbolic.md) and print the verdict."""
-    from hrli.compiler.export import write_atomic
+    from hrli.fileio import write_bytes_atomic
 
     if args.hoa or args.pg:
         raise HrliError("the symbolic backend writes no HOA or pgsolver game (it has no "
                         "explicit vertices); drop --hoa/--pg, or use --backend explicit")
     start = time.perf_counter()
     out = args.output or ((stem or Path(task_path).stem) + ".templates.bdd")
-    write_atomic(out, result.to_text())
+    write_bytes_atomic(out, result.to_bytes())
     result.timings["export"] = time.perf_counter() - start
     stats = result.stats
     if args.stats:

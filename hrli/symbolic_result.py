@@ -79,10 +79,14 @@ class SymbolicCompileResult:
 
     def to_text(self) -> str:
         """The symbolic templates file (docs/symbolic.md, "The file")."""
-        from hrli.compiler.symbolic_export import symbolic_document
+        return self.to_bytes().decode("ascii")
 
-        return symbolic_document(self.product, self.templates, objective=self.objective,
-                                 source=self.source)
+    def to_bytes(self) -> bytes:
+        """The symbolic templates file as bytes, as written (the file is ASCII)."""
+        from hrli.compiler.symbolic_export import symbolic_bytes
+
+        return symbolic_bytes(self.product, self.templates, objective=self.objective,
+                              source=self.source)
 
     @property
     def initial_cooperative(self) -> bool:

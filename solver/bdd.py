@@ -344,8 +344,12 @@ class BddManager:
 
         The walk over the nodes is BuDDy's own ``bdd_fnsave``, one call per distinct root into
         a temporary directory; the files name nodes by BuDDy's internal indices, which are
-        shared by all roots, so the union is a numpy ``unique``.  (A walk in Python costs a
-        few microseconds per node, too slow for the millions of nodes of large games.)
+        shared by all roots.  Each file's rows are kept only for the indices no earlier file
+        had (a table of seen indices), so the union is held once: the roots of a templates file
+        share most of their nodes, and keeping every file's rows whole, then merging, had
+        peaked at 3–4 times the table's size.  A root that an earlier file already holds is
+        not written at all.  (A walk in Python costs a few microseconds per node, too slow for
+        the millions of nodes of large games.)
         """
         import os
         import tempfile
@@ -358,20 +362,30 @@ class BddManager:
         for r in roots:
             distinct.setdefault(r.id(), r)
         internal = [k for k in distinct if k not in (false_id, true_id)]
+        seen = np.zeros(max([int(b.bdd_getallocnum()), *internal]) + 1, dtype=bool)
         chunks: list[Any] = []
         with tempfile.TemporaryDirectory(prefix="hrli-bdd-") as tmp:
             for i, key in enumerate(internal):
+                if seen[key]:
+                    continue  # written with an earlier root, and so is everything below it
                 name = os.path.join(tmp, f"{i}.bdd")
                 if int(b.bdd_fnsave(name, distinct[key])) != 0:
                     raise OSError(f"BuDDy could not write {name}")
                 with open(name, "rb") as fh:
                     fh.readline()  # "nodes varnum"
                     fh.readline()  # the variable order
-                    chunks.append(np.fromstring(fh.read(), dtype=np.int64, sep=" "))
+                    chunk = np.fromstring(fh.read(), dtype=np.int64, sep=" ").reshape(-1, 4)
                 os.unlink(name)
-        table = np.concatenate(chunks).reshape(-1, 4) if chunks else np.zeros((0, 4), np.int64)
-        uid, first = np.unique(table[:, 0], return_index=True)
-        rows = table[first]
+                chunk = chunk[~seen[chunk[:, 0]]]
+                seen[chunk[:, 0]] = True
+                chunks.append(chunk)
+        del seen
+        table = np.concatenate(chunks) if chunks else np.zeros((0, 4), np.int64)
+        del chunks
+        by_id = np.argsort(table[:, 0], kind="stable")
+        rows = table[by_id]
+        del table, by_id
+        uid = rows[:, 0]
         n = len(uid)
         var_position = np.full(int(rows[:, 1].max(initial=0)) + 1, -1, dtype=np.int64)
         for var, pos in self._position.items():
