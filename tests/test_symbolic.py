@@ -307,7 +307,18 @@ def test_node_arrays_are_canonical_and_round_trip() -> None:
             u = u | cube
         return u
 
-    roots = [random_bdd() for _ in range(20)] + [b.true, b.false]
+    roots = [random_bdd() for _ in range(20)]
+    # nodes inside earlier roots, as roots of their own: written with those, not again
+    for r in roots[:3]:
+        inner = r
+        while True:
+            child = b.b.bdd_high(inner)
+            if child == b.true or child == b.false:
+                break
+            inner = child
+        assert inner != r
+        roots.append(inner)
+    roots += [b.true, b.false]
     roots.append(roots[0])
     level, low, high, ids = b.node_arrays(roots)
     nodes = [b.false, b.true]
