@@ -382,35 +382,46 @@ class BddManager:
         del seen
         table = np.concatenate(chunks) if chunks else np.zeros((0, 4), np.int64)
         del chunks
+        # Sorted by BuDDy index, one column at a time; node indices fit in 32 bits (BuDDy's
+        # own are ints), which halves the arrays that live through the numbering below.
         by_id = np.argsort(table[:, 0], kind="stable")
-        rows = table[by_id]
+        uid = table[by_id, 0].astype(np.int32)
+        var = table[by_id, 1]
+        children = [table[by_id, 2], table[by_id, 3]]
         del table, by_id
-        uid = rows[:, 0]
         n = len(uid)
-        var_position = np.full(int(rows[:, 1].max(initial=0)) + 1, -1, dtype=np.int64)
-        for var, pos in self._position.items():
-            if var < len(var_position):
-                var_position[var] = pos
-        level = var_position[rows[:, 1]]
+        var_position = np.full(int(var.max(initial=0)) + 1, -1, dtype=np.int64)
+        for v, pos in self._position.items():
+            if v < len(var_position):
+                var_position[v] = pos
+        level = var_position[var]
+        del var
         if (level < 0).any():
             raise ValueError("a stored BDD has a variable of another manager")
 
-        def index(children: Any) -> Any:  # row index of a child, -1 for a constant
-            k = np.searchsorted(uid, children)
-            k[children <= 1] = -1
+        def index(child: Any) -> Any:  # row index of a child; -1 for false, -2 for true
+            k = np.searchsorted(uid, child).astype(np.int32)
+            constant = child <= 1
+            k[constant] = -1 - child[constant]
             return k
 
-        lo_idx, hi_idx = index(rows[:, 2]), index(rows[:, 3])
-        new_id = np.zeros(n, dtype=np.int64)
+        lo_idx = index(children[0])
+        hi_idx = index(children[1])
+        del children
+        new_id = np.zeros(n, dtype=np.int32)
         out_level = np.empty(n, dtype=np.int64)
         out_low = np.empty(n, dtype=np.int64)
         out_high = np.empty(n, dtype=np.int64)
         by_level = np.argsort(-level, kind="stable")
         bounds = np.flatnonzero(np.diff(level[by_level])) + 1
+
+        def child_ids(idx: Any) -> Any:  # the new id of each child (constants keep 0 and 1)
+            return np.where(idx < 0, -1 - idx, new_id[np.maximum(idx, 0)]).astype(np.int64)
+
         nxt = 2
         for group in np.split(by_level, bounds) if n else []:
-            lo = np.where(lo_idx[group] < 0, rows[group, 2], new_id[lo_idx[group]])
-            hi = np.where(hi_idx[group] < 0, rows[group, 3], new_id[hi_idx[group]])
+            lo = child_ids(lo_idx[group])
+            hi = child_ids(hi_idx[group])
             order = np.lexsort((hi, lo))
             g = group[order]
             ids = np.arange(nxt, nxt + len(g))
