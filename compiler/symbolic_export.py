@@ -50,17 +50,6 @@ FORMAT = "hrli-symbolic-templates"
 VERSION = 1
 
 
-def symbolic_document(
-    product: SymbolicProduct,
-    pair: SymbolicTemplatePair,
-    *,
-    objective: str,
-    source: dict[str, Any] | None = None,
-) -> str:
-    """The whole file as text (header line + node lines)."""
-    return symbolic_bytes(product, pair, objective=objective, source=source).decode("ascii")
-
-
 def symbolic_bytes(
     product: SymbolicProduct,
     pair: SymbolicTemplatePair,

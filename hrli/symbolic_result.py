@@ -77,12 +77,8 @@ class SymbolicCompileResult:
             "turn_variable": TURN,
         }
 
-    def to_text(self) -> str:
-        """The symbolic templates file (docs/symbolic.md, "The file")."""
-        return self.to_bytes().decode("ascii")
-
     def to_bytes(self) -> bytes:
-        """The symbolic templates file as bytes, as written (the file is ASCII)."""
+        """The symbolic templates file (docs/symbolic.md, "The file"), as written."""
         from hrli.compiler.symbolic_export import symbolic_bytes
 
         return symbolic_bytes(self.product, self.templates, objective=self.objective,

@@ -169,7 +169,7 @@ def _vertex_tuples(graph: Any, product: Any, sp: Any, st: Any) -> list[tuple[boo
 def test_file_answers_equal_explicit(tmp_path: Path, formula: str) -> None:
     """The written file, read back without any BDD package, answers every query
     at every vertex as the explicit templates do."""
-    from hrli.compiler.symbolic_export import symbolic_document
+    from hrli.compiler.symbolic_export import symbolic_bytes
     from hrli.runtime.symbolic_templates import load_symbolic_templates
 
     domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
@@ -182,7 +182,7 @@ def test_file_answers_equal_explicit(tmp_path: Path, formula: str) -> None:
     pair = synthesize(game)
     sp = build_symbolic_product(build_symbolic_domain(domain, problem, task), automaton)
     path = tmp_path / "t.bdd"
-    path.write_text(symbolic_document(sp, symbolic.synthesize(sp.game), objective="robot"))
+    path.write_bytes(symbolic_bytes(sp, symbolic.synthesize(sp.game), objective="robot"))
     st = load_symbolic_templates(path)
     vt = _vertex_tuples(graph, product, sp, st)
     assert st.initial == vt[game.initial]
@@ -379,7 +379,7 @@ _SOLVED: dict[str, tuple[Any, Any]] = {}
 def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
     """The 3×3 gridworld's symbolic file for ``formula`` (solved once per formula; ``tamper``
     returns a changed copy of the template pair, never changes it in place)."""
-    from hrli.compiler.symbolic_export import symbolic_document
+    from hrli.compiler.symbolic_export import symbolic_bytes
 
     if formula not in _SOLVED:
         domain, problem = load_pddl(str(GRID / "domain.pddl"), str(GRID / "problem.pddl"))
@@ -392,7 +392,7 @@ def _symbolic_file(tmp_path: Path, formula: str, tamper: Any = None) -> Path:
     if tamper is not None:
         pair = tamper(sp.game, pair)
     path = tmp_path / "t.bdd"
-    path.write_text(symbolic_document(sp, pair, objective="robot"))
+    path.write_bytes(symbolic_bytes(sp, pair, objective="robot"))
     return path
 
 
@@ -500,7 +500,7 @@ def test_random_files_verify_as_the_explicit_verifier(case: tuple, automaton: Pa
     verifier's check of the same name on the enumerated game."""
     import tempfile
 
-    from hrli.compiler.symbolic_export import symbolic_document
+    from hrli.compiler.symbolic_export import symbolic_bytes
     from hrli.solver.symbolic_verify import verify_symbolic
 
     domain, problem, label = case
@@ -515,7 +515,7 @@ def test_random_files_verify_as_the_explicit_verifier(case: tuple, automaton: Pa
         pair = tamper(sp.game, pair)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "t.bdd"
-        path.write_text(symbolic_document(sp, pair, objective="robot"))
+        path.write_bytes(symbolic_bytes(sp, pair, objective="robot"))
         report = verify_symbolic(str(path))
     assert report.explicit is not None
     for c in report.checks:
